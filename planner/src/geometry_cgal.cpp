@@ -1,0 +1,100 @@
+// The only translation unit that instantiates CGAL templates (they take long to compile).
+#include <CGAL/AABB_face_graph_triangle_primitive.h>
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/Side_of_triangle_mesh.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/convex_hull_3.h>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+
+#include "tandem/planner/geometry.h"
+
+namespace tandem::planner {
+namespace {
+
+// Distance queries in plain doubles: exact predicates fall back to slow arithmetic in the many degenerate
+// configurations of coplanar CAD contact, and a distance needs no exact sign.
+using K = CGAL::Simple_cartesian<double>;
+using Point = K::Point_3;
+using Surface = CGAL::Surface_mesh<Point>;
+// The convex hull needs exact orientation predicates.
+using HullK = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Primitive = CGAL::AABB_face_graph_triangle_primitive<Surface>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
+
+Surface to_surface(const TriMesh& mesh) {
+  Surface s;
+  std::vector<Surface::Vertex_index> v;
+  v.reserve(mesh.vertices.size());
+  for (const auto& p : mesh.vertices) v.push_back(s.add_vertex(Point(p.x(), p.y(), p.z())));
+  for (const auto& f : mesh.faces) s.add_face(v[f[0]], v[f[1]], v[f[2]]);
+  return s;
+}
+
+}  // namespace
+
+struct SolidQuery::Impl {
+  explicit Impl(const TriMesh& mesh) : surface(to_surface(mesh)), tree(faces(surface).first, faces(surface).second, surface) {
+    tree.accelerate_distance_queries();
+  }
+  Surface surface;
+  Tree tree;
+  // Side_of_triangle_mesh keeps a reference to the tree; its ray casts are const.
+  CGAL::Side_of_triangle_mesh<Surface, K> side{tree};
+};
+
+SolidQuery::SolidQuery(const TriMesh& mesh) : impl_(std::make_unique<Impl>(mesh)) {}
+SolidQuery::~SolidQuery() = default;
+SolidQuery::SolidQuery(SolidQuery&&) noexcept = default;
+
+bool SolidQuery::inside(const Eigen::Vector3d& p) const {
+  return impl_->side(Point(p.x(), p.y(), p.z())) == CGAL::ON_BOUNDED_SIDE;
+}
+
+double SolidQuery::distance(const Eigen::Vector3d& p) const {
+  return std::sqrt(CGAL::to_double(impl_->tree.squared_distance(Point(p.x(), p.y(), p.z()))));
+}
+
+double SolidQuery::depth_if_inside(const Eigen::Vector3d& p, double at_least) const {
+  // Depths under a micrometre are numerical noise of coplanar CAD contact.
+  const double r = std::max(at_least, 1e-6);
+  const Point q(p.x(), p.y(), p.z());
+  // Cheapest first: a tiny-sphere test prunes the tree quickly (a closest-point search from a point on a large
+  // coplanar face visits many boxes), then the ray test, then the distance for the few points inside.
+  if (impl_->tree.do_intersect(K::Sphere_3(q, r * r))) return 0.0;
+  if (impl_->side(q) != CGAL::ON_BOUNDED_SIDE) return 0.0;
+  return std::sqrt(impl_->tree.squared_distance(q));
+}
+
+TriMesh convex_hull(const std::vector<Eigen::Vector3d>& points) {
+  std::vector<HullK::Point_3> pts;
+  pts.reserve(points.size());
+  for (const auto& p : points) pts.emplace_back(p.x(), p.y(), p.z());
+  CGAL::Surface_mesh<HullK::Point_3> hull;
+  CGAL::convex_hull_3(pts.begin(), pts.end(), hull);
+  TriMesh out;
+  std::vector<int> index(hull.number_of_vertices(), -1);
+  for (auto v : hull.vertices()) {
+    index[v.idx()] = static_cast<int>(out.vertices.size());
+    const auto& p = hull.point(v);
+    out.vertices.emplace_back(p.x(), p.y(), p.z());
+  }
+  for (auto f : hull.faces()) {
+    std::array<int, 3> tri{};
+    int k = 0;
+    for (auto v : vertices_around_face(hull.halfedge(f), hull)) {
+      if (k < 3) tri[k] = index[v.idx()];
+      ++k;
+    }
+    if (k == 3) out.faces.push_back(tri);
+  }
+  return out;
+}
+
+}  // namespace tandem::planner

@@ -1,0 +1,23 @@
+# Unit and integration tests (GoogleTest). Tests that need ../shared/assets call GTEST_SKIP() with the reason when
+# the folder is absent; ctest reports them as skipped, never as passed.
+function(tandem_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE tandem::planner GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE TANDEM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  gtest_discover_tests(${name}
+    DISCOVERY_TIMEOUT 60
+    PROPERTIES SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+endfunction()
+
+tandem_test(test_mesh test_mesh.cpp)
+tandem_test(test_assembly test_assembly.cpp)
+target_link_libraries(test_assembly PRIVATE tandem::fixture)
+tandem_test(test_examples test_examples.cpp)
+target_link_libraries(test_examples PRIVATE tandem::fixture)
+tandem_test(test_kinematics test_kinematics.cpp)
+tandem_test(test_ik test_ik.cpp)
+tandem_test(test_gripper_workcell test_gripper_workcell.cpp)
+tandem_test(test_cli test_cli.cpp)
+add_dependencies(test_cli tandem)
+tandem_test(test_sim test_sim.cpp)
+target_link_libraries(test_sim PRIVATE tandem::sim)

@@ -1,0 +1,114 @@
+// The `tandem` command line as a user runs it: real binary, real files.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "test_helpers.h"
+
+using ::testing::HasSubstr;
+using tandem::test::TempDir;
+
+namespace {
+
+struct CliRun {
+  int code;
+  std::string output;  // stdout and stderr
+};
+
+CliRun tandem_cli(const std::string& args) {
+  const std::string cmd = std::string(TANDEM_BIN_DIR) + "/tandem " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+nlohmann::json read_json(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  return nlohmann::json::parse(in);
+}
+
+}  // namespace
+
+TEST(Cli, ExampleThenPlanLoadWritesReport) {
+  TempDir dir;
+  const CliRun ex = tandem_cli("example stool --out " + (dir / "stool").string());
+  ASSERT_EQ(ex.code, 0) << ex.output;
+  const CliRun plan = tandem_cli("plan " + (dir / "stool").string() + " --out " + (dir / "out").string() + " --stages load");
+  ASSERT_EQ(plan.code, 0) << plan.output;
+  EXPECT_THAT(plan.output, HasSubstr("stretcher"));  // the part table
+  const auto report = read_json(dir / "out" / "report.json");
+  EXPECT_EQ(report["format"], "tandem.report/1");
+  EXPECT_EQ(report["status"], "succeeded");
+  EXPECT_EQ(report["seed"], 0);
+  ASSERT_EQ(report["parts"].size(), 5u);
+  EXPECT_EQ(report["stages"][0]["name"], "load");
+  EXPECT_GE(report["stages"][0]["seconds"].get<double>(), 0.0);
+  for (const auto& p : report["parts"]) {
+    EXPECT_GT(p["volume_m3"].get<double>(), 0.0);
+    EXPECT_EQ(p["bbox_min"].size(), 3u);
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "report.json.tmp"));
+}
+
+TEST(Cli, PlanBeamReportMatchesSpec) {
+  TANDEM_REQUIRE_ASSET(beam, "fabrica/beam");
+  TempDir dir;
+  const CliRun plan = tandem_cli("plan " + beam.string() + " --out " + dir.path().string() + " --stages load --seed 7");
+  ASSERT_EQ(plan.code, 0) << plan.output;
+  const auto report = read_json(dir / "report.json");
+  EXPECT_EQ(report["seed"], 7);
+  EXPECT_EQ(report["input"]["unit"], "cm");
+  bool found = false;
+  for (const auto& p : report["parts"])
+    if (p["id"] == "6") {
+      found = true;
+      EXPECT_NEAR(p["volume_m3"].get<double>(), 3.146e-5, 0.0051e-6);
+      EXPECT_NEAR(p["bbox_max"][0].get<double>(), 0.0762, 1e-4);
+    }
+  EXPECT_TRUE(found);
+}
+
+TEST(Cli, BadInputExitsNonZeroWithOneLineReasonAndFailedReport) {
+  TempDir dir;
+  const CliRun plan = tandem_cli("plan /nonexistent/assembly --out " + dir.path().string());
+  EXPECT_NE(plan.code, 0);
+  EXPECT_THAT(plan.output, HasSubstr("tandem: failed: /nonexistent/assembly: assembly folder does not exist"));
+  const auto report = read_json(dir / "report.json");
+  EXPECT_EQ(report["status"], "failed");
+  EXPECT_THAT(report["error"].get<std::string>(), HasSubstr("does not exist"));
+  EXPECT_TRUE(report["parts"].empty());
+}
+
+TEST(Cli, BadOptionsAreRefusedByName) {
+  TempDir dir;
+  tandem_cli("example peg --out " + (dir / "peg").string());
+  const std::string base = "plan " + (dir / "peg").string() + " --out " + (dir / "o").string();
+  CliRun r = tandem_cli(base + " --unit inch");
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.output, HasSubstr("--unit: unknown unit 'inch', expected one of mm, cm, m"));
+  r = tandem_cli(base + " --stages lunch");
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.output, HasSubstr("--stages: unknown stage 'lunch'"));
+  r = tandem_cli(base + " --workcell nosuchrobot");
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.output, HasSubstr("nosuchrobot"));
+  EXPECT_THAT(r.output, HasSubstr("panda"));
+  r = tandem_cli("example chair --out " + (dir / "c").string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.output, HasSubstr("unknown example 'chair'"));
+}
+
+TEST(Cli, EveryCommandPrintsHelp) {
+  for (const char* cmd : {"--help", "plan --help", "example --help"}) {
+    const CliRun r = tandem_cli(cmd);
+    EXPECT_EQ(r.code, 0) << cmd;
+    EXPECT_THAT(r.output, HasSubstr("Usage")) << cmd;
+  }
+}

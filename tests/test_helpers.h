@@ -1,0 +1,61 @@
+#pragma once
+// Small helpers shared by the tests: temporary folders, file writing, the shared-assets location.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+#include "tandem/planner/mesh.h"
+#include "tandem/planner/paths.h"
+
+namespace tandem::test {
+
+/// A fresh folder under the system temp dir, removed at destruction.
+class TempDir {
+ public:
+  TempDir() {
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() / ("tandem-test-" + std::to_string(rd()) + std::to_string(rd()));
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+inline void write_text(const std::filesystem::path& file, const std::string& text) {
+  std::filesystem::create_directories(file.parent_path());
+  std::ofstream(file, std::ios::binary) << text;
+}
+
+/// Writes a mesh as OBJ with coordinates multiplied by `scale` (metres → file unit).
+inline void write_obj(const std::filesystem::path& file, const planner::TriMesh& m, double scale = 1.0) {
+  std::filesystem::create_directories(file.parent_path());
+  std::ofstream out(file);
+  out.precision(12);
+  for (const auto& v : m.vertices) out << "v " << v.x() * scale << ' ' << v.y() * scale << ' ' << v.z() * scale << '\n';
+  for (const auto& f : m.faces) out << "f " << f[0] + 1 << ' ' << f[1] + 1 << ' ' << f[2] + 1 << '\n';
+}
+
+/// The shared assets folder, or empty when it is absent (tests then GTEST_SKIP with the reason).
+inline std::filesystem::path shared_assets(const std::string& sub) {
+  const auto p = planner::assets_dir() / sub;
+  return std::filesystem::exists(p) ? p : std::filesystem::path();
+}
+
+}  // namespace tandem::test
+
+/// Skips the current test, saying which shared asset is missing.
+#define TANDEM_REQUIRE_ASSET(var, sub)                                                                   \
+  const std::filesystem::path var = ::tandem::test::shared_assets(sub);                                 \
+  if (var.empty())                                                                                       \
+  GTEST_SKIP() << "shared asset " << (::tandem::planner::assets_dir() / (sub)).string()                \
+               << " is absent (set TANDEM_ASSETS to the folder holding fabrica/, panda/, ...)"
