@@ -8,22 +8,14 @@
 #include <vector>
 
 #include "tandem/planner/assembly.h"
-#include "tandem/planner/paths.h"
+#include "bench_common.h"
 
 using namespace tandem::planner;
 
 int main(int argc, char** argv) {
-  int repeat = 5;
-  std::size_t workers = 0;
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (!std::strcmp(argv[i], "--repeat")) repeat = std::max(1, std::atoi(argv[++i]));
-    else if (!std::strcmp(argv[i], "--workers")) workers = std::strtoul(argv[++i], nullptr, 10);
-  }
-  const auto root = assets_dir() / "fabrica";
-  if (!std::filesystem::exists(root)) {
-    std::fprintf(stderr, "bench_load: %s is absent (set TANDEM_ASSETS)\n", root.c_str());
-    return 77;
-  }
+  const auto [repeat, workers] = tandem::bench::parse_args(argc, argv, {5, 0});
+  const auto root = tandem::bench::fabrica_root(argv[0]);
+  if (root.empty()) return 77;
   ThreadPoolExecutor executor(workers);
   std::printf("command: %s --repeat %d --workers %zu (%zu threads)\n\n", argv[0], repeat, workers,
               executor.concurrency());
@@ -43,12 +35,8 @@ int main(int argc, char** argv) {
       parts = a.parts.size();
       tris = a.triangle_count();
     }
-    auto median = [](std::vector<double> v) {
-      std::sort(v.begin(), v.end());
-      return v[v.size() / 2];
-    };
-    std::printf("| %s | %zu | %zu | %.3f | %.3f | %.3f | %.3f |\n", name, parts, tris, median(read), median(pen),
-                median(total), *std::max_element(total.begin(), total.end()));
+    std::printf("| %s | %zu | %zu | %.3f | %.3f | %.3f | %.3f |\n", name, parts, tris, tandem::bench::median(read), tandem::bench::median(pen),
+                tandem::bench::median(total), *std::max_element(total.begin(), total.end()));
   }
   return 0;
 }

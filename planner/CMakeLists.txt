@@ -9,6 +9,11 @@ add_library(tandem_planner
   src/assembly.cpp
   src/examples.cpp
   src/pipeline.cpp
+  src/precedence/probes.cpp
+  src/precedence/sweep.cpp
+  src/precedence/directions.cpp
+  src/precedence/planner.cpp
+  src/precedence/output.cpp
   src/robot.cpp
   src/builtin_panda.cpp
   src/ik.cpp

@@ -14,20 +14,8 @@ using tandem::test::TempDir;
 
 namespace {
 
-struct CliRun {
-  int code;
-  std::string output;  // stdout and stderr
-};
-
-CliRun tandem_cli(const std::string& args) {
-  const std::string cmd = std::string(TANDEM_BIN_DIR) + "/tandem " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using tandem::test::CliRun;
+CliRun tandem_cli(const std::string& args) { return tandem::test::run_tandem(args); }
 
 nlohmann::json read_json(const std::filesystem::path& file) {
   std::ifstream in(file);

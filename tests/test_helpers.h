@@ -2,6 +2,9 @@
 // Small helpers shared by the tests: temporary folders, file writing, the shared-assets location.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -43,6 +46,23 @@ inline void write_obj(const std::filesystem::path& file, const planner::TriMesh&
   out.precision(12);
   for (const auto& v : m.vertices) out << "v " << v.x() * scale << ' ' << v.y() * scale << ' ' << v.z() * scale << '\n';
   for (const auto& f : m.faces) out << "f " << f[0] + 1 << ' ' << f[1] + 1 << ' ' << f[2] + 1 << '\n';
+}
+
+/// Exit code and combined stdout + stderr of one run of the `tandem` binary.
+struct CliRun {
+  int code;
+  std::string output;
+};
+
+/// Runs build/bin/tandem with `args` (needs TANDEM_BIN_DIR, set for every test target).
+inline CliRun run_tandem(const std::string& args) {
+  const std::string cmd = std::string(TANDEM_BIN_DIR) + "/tandem " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
 /// The shared assets folder, or empty when it is absent (tests then GTEST_SKIP with the reason).

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -114,6 +115,7 @@ struct Settings {
   std::optional<double> contact_eps;  // in the declared unit
   std::optional<double> max_penetration;  // in the declared unit
   std::vector<std::pair<std::string, std::string>> precedence;
+  std::map<std::string, std::vector<Eigen::Vector3d>> directions;
   std::vector<std::string> warnings;
 };
 
@@ -122,7 +124,7 @@ void read_settings(const fs::path& file, bool fabrica, Settings& s) {
   if (!j.is_object()) throw InputError(file.string() + ": expected a JSON object, got " + std::string(j.type_name()));
   static const std::vector<std::string> known_assembly{"unit", "base_part", "contact_eps", "precedence",
                                                        "max_penetration", "format", "name",
-                                                       "description"};
+                                                       "description", "directions"};
   static const std::vector<std::string> known_fabrica{"contact_eps", "col_th_path", "min_sep", "col_th_stable",
                                                       "precedence"};
   const auto& known = fabrica ? known_fabrica : known_assembly;
@@ -137,6 +139,18 @@ void read_settings(const fs::path& file, bool fabrica, Settings& s) {
     if (auto b = field<std::string>(j, "base_part", file, "a part id (string)")) s.base_part = *b;
     if (auto m = field<double>(j, "max_penetration", file, "a number (length in the assembly unit)"))
       s.max_penetration = *m;
+    if (auto d = field<std::map<std::string, std::vector<std::array<double, 3>>>>(
+            j, "directions", file, "an object mapping part ids to lists of [x, y, z] directions")) {
+      for (const auto& [id, list] : *d)
+        for (const auto& v : list) {
+          const Eigen::Vector3d dir(v[0], v[1], v[2]);
+          if (!dir.allFinite() || dir.norm() < 1e-9)
+            throw InputError(file.string() + ": field 'directions' of part '" + id +
+                             "' must hold non-zero [x, y, z] vectors, got [" + std::to_string(v[0]) + ", " +
+                             std::to_string(v[1]) + ", " + std::to_string(v[2]) + "]");
+          s.directions[id].push_back(dir.normalized());
+        }
+    }
   } else if (!s.unit) {
     s.unit = LengthUnit::Centimetre;  // the Fabrica convention
     s.unit_source = "config.json";
@@ -293,6 +307,7 @@ Assembly load_assembly(const fs::path& dir, const LoadOptions& options, Executor
   a.base_part = settings.base_part;
   if (settings.contact_eps) a.contact_eps_m = *settings.contact_eps * scale;
   a.extra_precedence = settings.precedence;
+  a.directions = settings.directions;
   a.warnings = settings.warnings;
   std::vector<std::string> errors;
   for (auto& l : loaded) {
@@ -323,6 +338,7 @@ Assembly load_assembly(const fs::path& dir, const LoadOptions& options, Executor
   };
   if (a.base_part) check_id(*a.base_part, "assembly.json 'base_part'");
   for (const auto& [x, y] : a.extra_precedence) check_id(x, "'precedence'"), check_id(y, "'precedence'");
+  for (const auto& entry : a.directions) check_id(entry.first, "assembly.json 'directions'");
   a.timings.emplace_back("read_validate_bvh", seconds_since(t_start));
 
   // Interpenetration: CAD contact (coplanar faces, press fits of hundredths of a millimetre) is normal; deeper is an

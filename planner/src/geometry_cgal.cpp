@@ -12,6 +12,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
+#include <vector>
 
 #include "tandem/planner/geometry.h"
 
@@ -70,6 +72,38 @@ double SolidQuery::depth_if_inside(const Eigen::Vector3d& p, double at_least) co
   if (impl_->tree.do_intersect(K::Sphere_3(q, r * r))) return 0.0;
   if (impl_->side(q) != CGAL::ON_BOUNDED_SIDE) return 0.0;
   return std::sqrt(impl_->tree.squared_distance(q));
+}
+
+void SolidQuery::segment_crossings(const Eigen::Vector3d& a, const Eigen::Vector3d& b, std::vector<double>& out,
+                                   std::vector<std::pair<double, double>>& on_surface) const {
+  out.clear();
+  on_surface.clear();
+  const Point pa(a.x(), a.y(), a.z());
+  const K::Segment_3 segment(pa, Point(b.x(), b.y(), b.z()));
+  const Eigen::Vector3d ab = b - a;
+  const double inv = 1.0 / ab.squaredNorm();
+  auto param = [&](const Point& q) {
+    return std::clamp(((q.x() - a.x()) * ab.x() + (q.y() - a.y()) * ab.y() + (q.z() - a.z()) * ab.z()) * inv, 0.0, 1.0);
+  };
+  using Hit = Tree::Intersection_and_primitive_id<K::Segment_3>::Type;
+  std::vector<Hit> hits;
+  impl_->tree.all_intersections(segment, std::back_inserter(hits));
+  for (const Hit& h : hits) {
+    if (const Point* q = boost::get<Point>(&h.first)) {
+      out.push_back(param(*q));
+    } else if (const K::Segment_3* s = boost::get<K::Segment_3>(&h.first)) {
+      const double u0 = param(s->source()), u1 = param(s->target());
+      out.push_back(u0);
+      out.push_back(u1);
+      on_surface.emplace_back(std::min(u0, u1), std::max(u0, u1));
+    }
+  }
+  std::sort(out.begin(), out.end());
+}
+
+Eigen::Vector3d SolidQuery::closest_point(const Eigen::Vector3d& p) const {
+  const Point q = impl_->tree.closest_point(Point(p.x(), p.y(), p.z()));
+  return {q.x(), q.y(), q.z()};
 }
 
 TriMesh convex_hull(const std::vector<Eigen::Vector3d>& points) {

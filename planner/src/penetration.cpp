@@ -24,11 +24,13 @@ struct Components {
 }  // namespace
 
 double penetration_depth(const TriMesh& a, const Bvh& a_bvh, const TriMesh& b, const Bvh& b_bvh,
-                         const SolidQuery& b_solid, double sample_spacing) {
+                         const SolidQuery& b_solid, double sample_spacing, const Eigen::Vector3d& a_offset) {
   (void)b;
   // Triangles of a that touch or cross b's surface.
   const auto identity = fcl::Transform3d::Identity();
-  fcl::CollisionObjectd oa(std::shared_ptr<fcl::CollisionGeometryd>(const_cast<Bvh*>(&a_bvh), [](auto*) {}), identity);
+  fcl::Transform3d a_pose = identity;
+  a_pose.translation() = a_offset;
+  fcl::CollisionObjectd oa(std::shared_ptr<fcl::CollisionGeometryd>(const_cast<Bvh*>(&a_bvh), [](auto*) {}), a_pose);
   fcl::CollisionObjectd ob(std::shared_ptr<fcl::CollisionGeometryd>(const_cast<Bvh*>(&b_bvh), [](auto*) {}), identity);
   fcl::CollisionRequestd request(std::numeric_limits<int>::max() / 2, false);
   fcl::CollisionResultd result;
@@ -37,7 +39,7 @@ double penetration_depth(const TriMesh& a, const Bvh& a_bvh, const TriMesh& b, c
   for (std::size_t k = 0; k < result.numContacts(); ++k) crossing[static_cast<std::size_t>(result.getContact(k).b1)] = 1;
 
   double depth = 0.0;
-  auto probe = [&](const Eigen::Vector3d& p) { depth = std::max(depth, b_solid.depth_if_inside(p, depth)); };
+  auto probe = [&](const Eigen::Vector3d& p) { depth = std::max(depth, b_solid.depth_if_inside(p + a_offset, depth)); };
   constexpr int kMaxSubdivisions = 16;
   for (std::size_t f = 0; f < a.faces.size(); ++f) {
     if (!crossing[f]) continue;
@@ -72,7 +74,7 @@ double penetration_depth(const TriMesh& a, const Bvh& a_bvh, const TriMesh& b, c
       // The centroid of a face that does not meet b's surface is strictly inside or outside b.
       const Eigen::Vector3d c =
           (a.vertices[a.faces[f][0]] + a.vertices[a.faces[f][1]] + a.vertices[a.faces[f][2]]) / 3.0;
-      it = region_inside.emplace(root, b_solid.inside(c)).first;
+      it = region_inside.emplace(root, b_solid.inside(c + a_offset)).first;
     }
     if (it->second)
       for (int v : a.faces[f]) probe(a.vertices[v]);

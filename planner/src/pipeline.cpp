@@ -43,7 +43,7 @@ const char* stage_name(Stage s) {
 }
 
 const std::vector<Stage>& implemented_stages() {
-  static const std::vector<Stage> s{Stage::Load};
+  static const std::vector<Stage> s{Stage::Load, Stage::Precedence};
   return s;
 }
 
@@ -63,9 +63,12 @@ Stage parse_stages(const std::string& list) {
   }
   if (!last) throw InputError("--stages: empty list, expected a stage name such as load");
   const auto& impl = implemented_stages();
-  if (std::find(impl.begin(), impl.end(), *last) == impl.end())
+  if (std::find(impl.begin(), impl.end(), *last) == impl.end()) {
+    std::string names;
+    for (Stage s : impl) names += std::string(names.empty() ? "" : ", ") + stage_name(s);
     throw InputError(std::string("--stages: stage '") + stage_name(*last) +
-                     "' is not implemented in this version of tandem (implemented: load)");
+                     "' is not implemented in this version of tandem (implemented: " + names + ")");
+  }
   return *last;
 }
 
@@ -85,6 +88,18 @@ PlanResult run_plan(const fs::path& assembly_dir, const PlanOptions& options, Ex
     r.stage_seconds.emplace_back("load", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     r.warnings = r.assembly->warnings;
     progress.progress("load", 1.0, std::to_string(r.assembly->parts.size()) + " parts");
+    if (options.until >= Stage::Precedence) {
+      const auto t1 = std::chrono::steady_clock::now();
+      PrecedenceOptions popt = options.precedence;
+      popt.seed = options.seed;
+      r.precedence = plan_precedence(*r.assembly, popt, executor, cancel, progress);
+      r.stage_seconds.emplace_back("precedence",
+                                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
+      if (r.precedence->status != "succeeded") {
+        r.status = r.precedence->status;
+        r.error = "precedence: " + r.precedence->message;
+      }
+    }
   } catch (const InputError& e) {
     r.status = "failed";
     r.error = e.what();
@@ -107,7 +122,11 @@ nlohmann::json report_json(const PlanResult& r) {
                                   std::to_string(aiGetVersionPatch())}};
   j["input"] = {{"assembly_dir", r.assembly_dir.string()}, {"workcell", r.workcell}};
   j["stages"] = nlohmann::json::array();
-  for (const auto& [name, s] : r.stage_seconds) j["stages"].push_back({{"name", name}, {"seconds", s}});
+  for (const auto& [name, s] : r.stage_seconds) {
+    nlohmann::json stage = {{"name", name}, {"seconds", s}};
+    if (name == "precedence" && r.precedence) stage["counters"] = precedence_json(*r.precedence)["counters"];
+    j["stages"].push_back(stage);
+  }
   j["parts"] = nlohmann::json::array();
   j["contacts"] = nlohmann::json::array();
   if (r.assembly) {
@@ -141,6 +160,10 @@ void write_artifacts(const PlanResult& result, const fs::path& out) {
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) throw InputError(out.string() + ": cannot create the output folder (" + ec.message() + ")");
+  if (result.precedence) {
+    write_atomically(out / "precedence.json", precedence_json(*result.precedence).dump(2) + "\n");
+    write_atomically(out / "precedence.dot", precedence_dot(*result.precedence));
+  }
   write_atomically(out / "report.json", report_json(result).dump(2) + "\n");
 }
 

@@ -3,6 +3,7 @@
 #include <fcl/math/bv/OBBRSS.h>
 
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -59,6 +60,8 @@ struct Assembly {
   std::optional<std::string> base_part;     ///< from assembly.json "base_part"
   double contact_eps_m = 1e-3;              ///< contact distance (Fabrica contact_eps, default 0.1 cm)
   std::vector<std::pair<std::string, std::string>> extra_precedence;  ///< [before, after] pairs
+  /// Extra candidate disassembly directions per part id (unit vectors, assembly frame), from assembly.json.
+  std::map<std::string, std::vector<Eigen::Vector3d>> directions;
   std::vector<std::string> warnings;
   /// Deepest initial interpenetration per touching pair (metres), measured at load: later stages tolerate it.
   std::vector<PairContact> contacts;

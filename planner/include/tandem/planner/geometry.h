@@ -1,5 +1,6 @@
 #pragma once
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "tandem/planner/assembly.h"
@@ -19,6 +20,12 @@ class SolidQuery {
   double distance(const Eigen::Vector3d& p) const;
   /// Distance from p to the surface when p is inside and farther than `at_least` from it, else 0 (metres).
   double depth_if_inside(const Eigen::Vector3d& p, double at_least) const;
+  /// Parameters u in [0, 1] (sorted, with repeats) where the segment a + u·(b − a) meets the surface; a piece of
+  /// the segment lying in a triangle's plane contributes both of its ends to `out` and itself to `on_surface`.
+  void segment_crossings(const Eigen::Vector3d& a, const Eigen::Vector3d& b, std::vector<double>& out,
+                         std::vector<std::pair<double, double>>& on_surface) const;
+  /// The point of the surface closest to p (metres).
+  Eigen::Vector3d closest_point(const Eigen::Vector3d& p) const;
 
  private:
   struct Impl;
@@ -30,9 +37,11 @@ class SolidQuery {
 /// Method: FCL finds the triangles of `a` that intersect `b`'s surface; those are probed at their vertices and at
 /// interior points at most `sample_spacing` apart (at most 16 per edge). Every other connected region of `a`'s
 /// surface cannot cross `b`'s surface, so it lies wholly inside or outside `b`: one inside test per region decides,
-/// and a region inside contributes its deepest vertex.
+/// and a region inside contributes its deepest vertex. `a_offset` translates `a` (precedence checks a part moved
+/// along its path without copying its mesh).
 double penetration_depth(const TriMesh& a, const Bvh& a_bvh, const TriMesh& b, const Bvh& b_bvh,
-                         const SolidQuery& b_solid, double sample_spacing);
+                         const SolidQuery& b_solid, double sample_spacing,
+                         const Eigen::Vector3d& a_offset = Eigen::Vector3d::Zero());
 
 /// Convex hull of a point set as a closed, outward-oriented triangle mesh.
 TriMesh convex_hull(const std::vector<Eigen::Vector3d>& points);

@@ -9,6 +9,7 @@
 
 #include "tandem/planner/assembly.h"
 #include "tandem/planner/executor.h"
+#include "tandem/planner/precedence.h"
 
 namespace tandem::planner {
 
@@ -27,6 +28,7 @@ struct PlanOptions {
   std::string workcell = "panda";  ///< name (panda, ur5e, xarm7) or a workcell JSON / URDF file
   std::uint64_t seed = 0;          ///< every random choice of the run derives from it
   Stage until = Stage::Load;       ///< stop after this stage
+  PrecedenceOptions precedence;    ///< its seed is replaced by `seed`
 };
 
 /// Outcome of a run: the typed status, the loaded assembly and the per-stage wall times.
@@ -37,6 +39,7 @@ struct PlanResult {
   std::filesystem::path assembly_dir;
   std::string workcell;
   std::optional<Assembly> assembly;
+  std::optional<PrecedenceResult> precedence;  ///< when the precedence stage ran
   std::vector<std::pair<std::string, double>> stage_seconds;
   std::vector<std::string> warnings;
 };
