@@ -28,11 +28,17 @@ find_package(TBB REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Simbody 3.7 REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps 2.9 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_program(FASTDDSGEN fastddsgen REQUIRED)
 
 # Components in dependency order.
 add_subdirectory(planner)
 add_subdirectory(fixture)
 add_subdirectory(sim)
+add_subdirectory(idl)
+add_subdirectory(server)
 
 add_subdirectory(client)
 

@@ -24,4 +24,9 @@ target_link_libraries(test_precedence PRIVATE tandem::fixture)
 add_dependencies(test_precedence tandem)
 tandem_test(test_sim test_sim.cpp)
 target_link_libraries(test_sim PRIVATE tandem::sim)
+tandem_test(test_service test_service.cpp)
+target_link_libraries(test_service PRIVATE tandem::client SQLite::SQLite3)
+add_dependencies(test_service tandem tandemd)
 
+# Docker does not run on CI machines: check the docker files against the tree instead (see docker/check.sh).
+add_test(NAME docker_files COMMAND bash ${CMAKE_SOURCE_DIR}/docker/check.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})

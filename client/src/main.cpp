@@ -1,9 +1,12 @@
-// tandem — command-line client. See README.md "Command line" for the contract.
+// tandem — command-line client. See README.md "Command line" for the contract. `plan` and `example` run
+// in-process; submit, status, watch, cancel, list and fetch talk to tandemd (daemon_commands.cpp).
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <iostream>
 
+#include "daemon_commands.h"
+#include "part_table.h"
 #include "progress.h"
 #include "tandem/fixture/export.h"
 #include "tandem/planner/error.h"
@@ -12,17 +15,6 @@
 
 namespace {
 using namespace tandem::planner;
-
-void print_part_table(const Assembly& a) {
-  std::printf("%-12s %9s %12s %10s %26s\n", "part", "triangles", "volume cm³", "area cm²", "size x y z (mm)");
-  for (const auto& p : a.parts) {
-    const Eigen::Vector3d e = p.stats.aabb.extent() * 1e3;
-    std::printf("%-12s %9zu %12.3f %10.2f %8.2f %8.2f %8.2f\n", p.id.c_str(), p.mesh.faces.size(), p.stats.volume * 1e6,
-                p.stats.area * 1e4, e.x(), e.y(), e.z());
-  }
-  std::printf("%zu parts, %zu triangles, unit %s (%s)\n", a.parts.size(), a.triangle_count(), unit_name(a.unit),
-              a.unit_source.c_str());
-}
 
 int run_plan_command(const std::string& dir, const std::string& out, const std::string& unit,
                      const std::string& workcell, std::uint64_t seed, const std::string& stages, std::size_t workers,
@@ -44,7 +36,7 @@ int run_plan_command(const std::string& dir, const std::string& out, const std::
     std::fprintf(stderr, "tandem: %s: %s\n", result.status.c_str(), result.error.c_str());
     return 1;
   }
-  print_part_table(*result.assembly);
+  tandem::client::print_part_table(report_json(result));
   std::printf("wrote %s/report.json\n", out.c_str());
   return 0;
 }
@@ -80,7 +72,10 @@ int main(int argc, char** argv) {
   example->add_option("--format", example_format, "Mesh format: obj, stl, stl-ascii, ply, ply-ascii, gltf, glb, 3mf")
       ->capture_default_str();
 
+  tandem::client::DaemonCommands daemon_commands(app);
+
   CLI11_PARSE(app, argc, argv);
+  if (daemon_commands.parsed()) return daemon_commands.run();
   try {
     if (plan->parsed()) return run_plan_command(dir, out, unit, workcell, seed, stages, workers, max_parts, max_triangles);
     if (example->parsed()) {

@@ -1,0 +1,61 @@
+#pragma once
+// The DDS side shared by tandemd and the tandem client: topic names, profile lookup, one participant with every
+// tandem topic registered. QoS comes from the XML profile file (server/tandem_dds_profiles.xml), not from code.
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+
+#include <chrono>
+#include <string>
+
+#include "tandem/idl/tandem.h"
+
+namespace tandem::idl {
+
+/// The tandem topics (DESIGN.md "DDS contract"); each has a `tandem_<name>_writer` / `_reader` QoS profile.
+enum class Topic { Request, Status, Cancel, Result, Trajectory, Fetch, Artifact };
+
+/// DDS topic name, e.g. "tandem/job/request".
+const char* topic_name(Topic t);
+
+/// The domain id to use: `explicit_domain` when >= 0, else $TANDEM_DOMAIN, else 0. Throws on a bad value.
+int resolve_domain(int explicit_domain);
+
+/// The XML profile file: `explicit_path` when not empty, else $TANDEM_DDS_PROFILE, else the file in server/.
+std::string resolve_profile_file(const std::string& explicit_path);
+
+/// One DomainParticipant (from the named participant profile) with every tandem type and topic registered.
+class Dds {
+ public:
+  Dds(int domain, const std::string& profile_file, const std::string& participant_profile = "tandem_participant");
+  ~Dds();
+  Dds(const Dds&) = delete;
+  Dds& operator=(const Dds&) = delete;
+
+  /// Creates a writer with the topic's writer profile (one publisher per participant).
+  eprosima::fastdds::dds::DataWriter* writer(Topic t, eprosima::fastdds::dds::DataWriterListener* listener = nullptr);
+  /// Creates a reader with the topic's reader profile and checks that it came out RELIABLE (reader defaults are
+  /// BEST_EFFORT in Fast DDS 2.9: a missing profile must not silently lose requests).
+  eprosima::fastdds::dds::DataReader* reader(Topic t, eprosima::fastdds::dds::DataReaderListener* listener = nullptr);
+  eprosima::fastdds::dds::DomainParticipant& participant() { return *participant_; }
+  int domain() const { return domain_; }
+
+ private:
+  int domain_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  eprosima::fastdds::dds::Topic* topics_[7] = {};
+};
+
+/// Waits until `writer` is matched with at least one reader; false on timeout.
+bool wait_matched(eprosima::fastdds::dds::DataWriter& writer, std::chrono::milliseconds timeout);
+/// Waits until `reader` is matched with at least one writer; false on timeout.
+bool wait_matched(eprosima::fastdds::dds::DataReader& reader, std::chrono::milliseconds timeout);
+
+/// Lower-case state word: queued, running, succeeded, failed, cancelled.
+const char* state_word(JobState s);
+/// True for SUCCEEDED, FAILED and CANCELLED.
+bool is_terminal(JobState s);
+
+}  // namespace tandem::idl

@@ -1,0 +1,169 @@
+#include "tandem/idl/dds.h"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <cstdlib>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "tandem/idl/tandemPubSubTypes.h"
+
+namespace tandem::idl {
+namespace dds = eprosima::fastdds::dds;
+
+namespace {
+constexpr Topic kTopics[] = {Topic::Request, Topic::Status,   Topic::Cancel,  Topic::Result,
+                             Topic::Trajectory, Topic::Fetch, Topic::Artifact};
+
+const char* profile_stem(Topic t) {
+  switch (t) {
+    case Topic::Request: return "request";
+    case Topic::Status: return "status";
+    case Topic::Cancel: return "cancel";
+    case Topic::Result: return "result";
+    case Topic::Trajectory: return "trajectory";
+    case Topic::Fetch: return "fetch";
+    case Topic::Artifact: return "artifact";
+  }
+  return "?";
+}
+
+dds::TypeSupport type_of(Topic t) {
+  switch (t) {
+    case Topic::Request: return dds::TypeSupport(new JobRequestPubSubType());
+    case Topic::Status: return dds::TypeSupport(new JobStatusPubSubType());
+    case Topic::Cancel: return dds::TypeSupport(new CancelRequestPubSubType());
+    case Topic::Result: return dds::TypeSupport(new JobResultPubSubType());
+    case Topic::Trajectory: return dds::TypeSupport(new JointTrajectoryPubSubType());
+    case Topic::Fetch: return dds::TypeSupport(new FetchRequestPubSubType());
+    case Topic::Artifact: return dds::TypeSupport(new ArtifactChunkPubSubType());
+  }
+  throw std::logic_error("unknown topic");
+}
+
+// The factory is a process-wide singleton: load each profile file once.
+void load_profiles_once(const std::string& file) {
+  static std::mutex m;
+  static std::string loaded;
+  std::lock_guard<std::mutex> lock(m);
+  if (loaded == file) return;
+  if (dds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file) != ReturnCode_t::RETCODE_OK)
+    throw std::runtime_error(file + ": cannot load the DDS XML profile file");
+  loaded = file;
+}
+
+template <typename Status, typename Entity, typename Get>
+bool wait_for(Entity& e, std::chrono::milliseconds timeout, Get get) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    Status s;
+    if (get(e, s) == ReturnCode_t::RETCODE_OK && s.current_count > 0) return true;
+    if (std::chrono::steady_clock::now() >= end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+}  // namespace
+
+const char* topic_name(Topic t) {
+  switch (t) {
+    case Topic::Request: return "tandem/job/request";
+    case Topic::Status: return "tandem/job/status";
+    case Topic::Cancel: return "tandem/job/cancel";
+    case Topic::Result: return "tandem/job/result";
+    case Topic::Trajectory: return "tandem/job/trajectory";
+    case Topic::Fetch: return "tandem/job/fetch";
+    case Topic::Artifact: return "tandem/job/artifact";
+  }
+  return "?";
+}
+
+int resolve_domain(int explicit_domain) {
+  if (explicit_domain >= 0) {
+    if (explicit_domain > 232) throw std::invalid_argument("--domain: " + std::to_string(explicit_domain) +
+                                                           " is out of range, expected 0..232");
+    return explicit_domain;
+  }
+  const char* env = std::getenv("TANDEM_DOMAIN");
+  if (!env || !*env) return 0;
+  char* end = nullptr;
+  const long d = std::strtol(env, &end, 10);
+  if (*end != '\0' || d < 0 || d > 232)
+    throw std::invalid_argument(std::string("TANDEM_DOMAIN: '") + env + "' is not a domain id in 0..232");
+  return static_cast<int>(d);
+}
+
+std::string resolve_profile_file(const std::string& explicit_path) {
+  if (!explicit_path.empty()) return explicit_path;
+  if (const char* env = std::getenv("TANDEM_DDS_PROFILE"); env && *env) return env;
+  return TANDEM_DDS_PROFILE_DEFAULT;
+}
+
+Dds::Dds(int domain, const std::string& profile_file, const std::string& participant_profile) : domain_(domain) {
+  load_profiles_once(profile_file);
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  participant_ = factory->create_participant_with_profile(domain, participant_profile);
+  if (!participant_)
+    throw std::runtime_error(profile_file + ": cannot create a DDS participant from profile '" + participant_profile +
+                             "' on domain " + std::to_string(domain));
+  publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+  for (Topic t : kTopics) {
+    dds::TypeSupport type = type_of(t);
+    type.register_type(participant_);
+    topics_[static_cast<int>(t)] = participant_->create_topic(topic_name(t), type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    if (!topics_[static_cast<int>(t)]) throw std::runtime_error(std::string("cannot create topic ") + topic_name(t));
+  }
+}
+
+Dds::~Dds() {
+  if (!participant_) return;
+  participant_->delete_contained_entities();
+  dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+dds::DataWriter* Dds::writer(Topic t, dds::DataWriterListener* listener) {
+  const std::string profile = std::string("tandem_") + profile_stem(t) + "_writer";
+  dds::DataWriter* w = publisher_->create_datawriter_with_profile(topics_[static_cast<int>(t)], profile, listener);
+  if (!w) throw std::runtime_error("cannot create the DDS writer of " + std::string(topic_name(t)) + " from profile " + profile);
+  return w;
+}
+
+dds::DataReader* Dds::reader(Topic t, dds::DataReaderListener* listener) {
+  const std::string profile = std::string("tandem_") + profile_stem(t) + "_reader";
+  dds::DataReader* r = subscriber_->create_datareader_with_profile(topics_[static_cast<int>(t)], profile, listener);
+  if (!r) throw std::runtime_error("cannot create the DDS reader of " + std::string(topic_name(t)) + " from profile " + profile);
+  if (r->get_qos().reliability().kind != dds::RELIABLE_RELIABILITY_QOS)
+    throw std::runtime_error("DDS reader profile " + profile + " is not RELIABLE (Fast DDS reader default)");
+  return r;
+}
+
+bool wait_matched(dds::DataWriter& writer, std::chrono::milliseconds timeout) {
+  return wait_for<dds::PublicationMatchedStatus>(
+      writer, timeout, [](dds::DataWriter& w, dds::PublicationMatchedStatus& s) { return w.get_publication_matched_status(s); });
+}
+
+bool wait_matched(dds::DataReader& reader, std::chrono::milliseconds timeout) {
+  return wait_for<dds::SubscriptionMatchedStatus>(
+      reader, timeout, [](dds::DataReader& r, dds::SubscriptionMatchedStatus& s) { return r.get_subscription_matched_status(s); });
+}
+
+const char* state_word(JobState s) {
+  switch (s) {
+    case JobState::QUEUED: return "queued";
+    case JobState::RUNNING: return "running";
+    case JobState::SUCCEEDED: return "succeeded";
+    case JobState::FAILED: return "failed";
+    case JobState::CANCELLED: return "cancelled";
+  }
+  return "unknown";
+}
+
+bool is_terminal(JobState s) {
+  return s == JobState::SUCCEEDED || s == JobState::FAILED || s == JobState::CANCELLED;
+}
+
+}  // namespace tandem::idl

@@ -1,0 +1,53 @@
+// tandemd — the tandem planning daemon (DESIGN.md "Command-line contract"). SIGTERM / SIGINT drain and exit 0.
+#include <CLI/CLI.hpp>
+
+#include <csignal>
+#include <cstdio>
+#include <pthread.h>
+
+#include "daemon.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"tandemd: the tandem planning daemon (Fast DDS service with a durable SQLite job store)"};
+  tandem::server::DaemonOptions opt;
+  int domain = -1;
+  std::string data_dir;
+  app.add_option("--data-dir", data_dir, "Folder of the job store (jobs.db) and the per-job input/ and out/ folders")
+      ->required();
+  app.add_option("--domain", domain, "DDS domain id (default: $TANDEM_DOMAIN, else 0)");
+  app.add_option("--workers", opt.workers, "Jobs run at once (their stages share one thread pool)")->capture_default_str();
+  app.add_option("--profile", opt.profile_file,
+                 "Fast DDS XML profile file (default: $TANDEM_DDS_PROFILE, else server/tandem_dds_profiles.xml)");
+  app.add_option("--participant-profile", opt.participant_profile,
+                 "Participant profile in that file (tandem_participant = SHM + UDP loopback, tandem_participant_udp)")
+      ->capture_default_str();
+  app.add_option("--max-parts", opt.limits.max_parts, "Refuse requests with more parts")->capture_default_str();
+  app.add_option("--max-part-bytes", opt.limits.max_part_bytes, "Refuse a part mesh larger than this")
+      ->capture_default_str();
+  app.add_option("--max-request-bytes", opt.limits.max_request_bytes, "Refuse requests with more mesh bytes in all")
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  // Block the stop signals before any thread exists, so only sigwait below ever sees them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  try {
+    opt.data_dir = data_dir;
+    opt.domain = tandem::idl::resolve_domain(domain);
+    opt.profile_file = tandem::idl::resolve_profile_file(opt.profile_file);
+    tandem::server::Daemon daemon(opt);
+    daemon.start();
+    int sig = 0;
+    sigwait(&stop_signals, &sig);
+    std::fprintf(stderr, "tandemd: signal %d: stopping\n", sig);
+    daemon.stop();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tandemd: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

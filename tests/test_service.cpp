@@ -1,0 +1,441 @@
+// Integration tests of the service: a real tandemd process per test (fresh data dir, its own DDS domain), real
+// DDS on SHM + UDP loopback, real SQLite. Every wait is bounded so a failure cannot hang CI.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <signal.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <thread>
+
+#include "tandem/client/client.h"
+#include "test_helpers.h"
+
+using ::testing::HasSubstr;
+using tandem::client::Client;
+using tandem::client::JobInfo;
+using tandem::idl::JobState;
+using tandem::test::TempDir;
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+namespace {
+
+constexpr auto kJobTimeout = 60s;
+
+/// A distinct domain per test process (ctest runs every test in its own process), away from the default 0.
+int test_domain() { return 20 + static_cast<int>(getpid() % 200); }
+
+/// One tandemd child process; killed with SIGKILL at destruction if still running.
+class Daemon {
+ public:
+  Daemon(fs::path data_dir, int domain, int workers = 2) : data_dir_(std::move(data_dir)), domain_(domain), workers_(workers) {
+    start();
+  }
+  ~Daemon() {
+    kill9();
+    if (::testing::Test::HasFailure()) {  // the daemon's side of a failure
+      std::ifstream in(data_dir_.parent_path() / "tandemd.log");
+      std::cerr << "---- tandemd log ----\n" << in.rdbuf() << "---------------------\n";
+    }
+  }
+
+  void start() {
+    const std::string bin = std::string(TANDEM_BIN_DIR) + "/tandemd";
+    const std::string log = (data_dir_.parent_path() / "tandemd.log").string();
+    pid_ = fork();
+    if (pid_ == 0) {
+      std::freopen(log.c_str(), "a", stderr);
+      const std::string domain = std::to_string(domain_), workers = std::to_string(workers_);
+      execl(bin.c_str(), bin.c_str(), "--data-dir", data_dir_.c_str(), "--domain", domain.c_str(), "--workers",
+            workers.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+  }
+  void kill9() {
+    if (pid_ <= 0) return;
+    ::kill(pid_, SIGKILL);
+    waitpid(pid_, nullptr, 0);
+    pid_ = -1;
+  }
+  /// SIGTERM, then the exit code (-1 if it did not exit within 30 s; it is then killed).
+  int terminate() {
+    ::kill(pid_, SIGTERM);
+    for (int i = 0; i < 300; ++i) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      }
+      std::this_thread::sleep_for(100ms);
+    }
+    kill9();
+    return -1;
+  }
+  int domain() const { return domain_; }
+  const fs::path& data_dir() const { return data_dir_; }
+
+ private:
+  fs::path data_dir_;
+  int domain_, workers_;
+  pid_t pid_ = -1;
+};
+
+struct CliResult {
+  int code;
+  std::string output;
+};
+
+/// Runs `tandem ARGS` (stdout + stderr), bounded by coreutils timeout.
+CliResult run_tandem(const std::string& args) {
+  const std::string cmd = "timeout 120 " + std::string(TANDEM_BIN_DIR) + "/tandem " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
+  const int status = pclose(pipe);
+  return CliResult{WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::string last_word(const std::string& s) {
+  const auto end = s.find_last_not_of(" \n");
+  const auto begin = s.find_last_of(" \n", end);
+  return s.substr(begin + 1, end - begin);
+}
+
+nlohmann::json read_json(const fs::path& file) {
+  std::ifstream in(file);
+  return nlohmann::json::parse(in);
+}
+
+/// The document without what depends on the wall clock or on where the input folder was.
+nlohmann::json stable(nlohmann::json j) {
+  if (j.is_object()) {
+    for (const char* k : {"seconds", "load_timings", "assembly_dir", "timings"}) j.erase(k);
+    for (auto& [k, v] : j.items()) v = stable(v);
+  } else if (j.is_array()) {
+    for (auto& v : j) v = stable(v);
+  }
+  return j;
+}
+
+/// Every artifact of two output folders: same file list, JSON equal on the stable fields, other files byte-equal.
+void expect_same_artifacts(const fs::path& a, const fs::path& b) {
+  std::vector<std::string> fa, fb;
+  for (const auto& e : fs::recursive_directory_iterator(a)) if (e.is_regular_file()) fa.push_back(fs::relative(e.path(), a));
+  for (const auto& e : fs::recursive_directory_iterator(b)) if (e.is_regular_file()) fb.push_back(fs::relative(e.path(), b));
+  std::sort(fa.begin(), fa.end());
+  std::sort(fb.begin(), fb.end());
+  ASSERT_EQ(fa, fb);
+  for (const auto& f : fa) {
+    if (fs::path(f).extension() == ".json") {
+      EXPECT_EQ(stable(read_json(a / f)), stable(read_json(b / f))) << f;
+    } else {
+      std::ifstream ia(a / f, std::ios::binary), ib(b / f, std::ios::binary);
+      EXPECT_EQ(std::string(std::istreambuf_iterator<char>(ia), {}), std::string(std::istreambuf_iterator<char>(ib), {})) << f;
+    }
+  }
+}
+
+Client::Settings settings_for(const Daemon& d) {
+  Client::Settings s;
+  s.domain = d.domain();
+  return s;
+}
+
+/// Polls the job until `pred` holds (bounded); returns the last status seen.
+JobInfo wait_until(Client& c, const std::string& job, const std::function<bool(const JobInfo&)>& pred,
+                   std::chrono::seconds timeout = kJobTimeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  JobInfo j = c.status(job, 10s);
+  while (!pred(j) && std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(20ms);
+    j = c.status(job, 10s);
+  }
+  return j;
+}
+
+/// Rows of stage_results per (job, stage), read straight from the store.
+std::vector<std::pair<std::string, int>> stage_rows(const fs::path& db_file, const std::string& job) {
+  sqlite3* db = nullptr;
+  sqlite3_open_v2(db_file.c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(db, "SELECT stage, COUNT(*) FROM stage_results WHERE job_id = ?1 GROUP BY stage ORDER BY stage", -1,
+                     &s, nullptr);
+  sqlite3_bind_text(s, 1, job.c_str(), -1, SQLITE_TRANSIENT);
+  std::vector<std::pair<std::string, int>> rows;
+  while (sqlite3_step(s) == SQLITE_ROW)
+    rows.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(s, 0)), sqlite3_column_int(s, 1));
+  sqlite3_finalize(s);
+  sqlite3_close(db);
+  return rows;
+}
+
+/// A load-only request for the peg example (written into dir/peg on first use), with a fresh request_id.
+tandem::idl::JobRequest peg_load_request(const TempDir& dir, const Client& client) {
+  if (!fs::exists(dir / "peg")) {
+    EXPECT_EQ(run_tandem("example peg --out " + (dir / "peg").string()).code, 0);
+  }
+  tandem::client::SubmitOptions o;
+  o.stages = "load";
+  return tandem::client::make_request(dir / "peg", o, client.client_id());
+}
+
+/// Submits `assembly` through the CLI with --wait --out and checks it against an in-process `tandem plan`.
+void expect_daemon_matches_plan(const fs::path& assembly, const std::string& seed) {
+  TempDir dir;
+  Daemon d(dir / "data", test_domain());
+  const CliResult plan = run_tandem("plan " + assembly.string() + " --out " + (dir / "plan").string() + " --seed " + seed);
+  ASSERT_EQ(plan.code, 0) << plan.output;
+  const CliResult sub = run_tandem("submit " + assembly.string() + " --seed " + seed + " --wait --out " + (dir / "fetched").string() +
+                         " --domain " + std::to_string(d.domain()));
+  ASSERT_EQ(sub.code, 0) << sub.output;
+  EXPECT_THAT(sub.output, HasSubstr("succeeded"));
+  EXPECT_THAT(sub.output, HasSubstr("fetched report.json"));
+  expect_same_artifacts(dir / "plan", dir / "fetched");
+  EXPECT_EQ(read_json(dir / "fetched" / "report.json")["status"], "succeeded");
+}
+
+}  // namespace
+
+TEST(Service, ExampleSubmittedMatchesInProcessPlan) {
+  TempDir dir;
+  ASSERT_EQ(run_tandem("example peg --out " + (dir / "peg").string()).code, 0);
+  expect_daemon_matches_plan(dir / "peg", "5");
+}
+
+TEST(Service, BeamSubmittedMatchesInProcessPlan) {
+  TANDEM_REQUIRE_ASSET(beam, "fabrica/beam");
+  expect_daemon_matches_plan(beam, "7");
+}
+
+TEST(Service, CliCommandsStatusListFetchAndLateSubscriber) {
+  TempDir dir;
+  Daemon d(dir / "data", test_domain());
+  const std::string dom = " --domain " + std::to_string(d.domain());
+  ASSERT_EQ(run_tandem("example bracket --out " + (dir / "bracket").string()).code, 0);
+  const CliResult sub = run_tandem("submit " + (dir / "bracket").string() + " --stages load" + dom);
+  ASSERT_EQ(sub.code, 0) << sub.output;
+  const std::string job = last_word(sub.output);
+  ASSERT_THAT(job, ::testing::StartsWith("j-"));
+  const CliResult watch = run_tandem("watch " + job + dom);
+  EXPECT_EQ(watch.code, 0) << watch.output;
+  // A fresh process is a late subscriber: TRANSIENT_LOCAL gives it the current state.
+  const CliResult status = run_tandem("status " + job + dom);
+  EXPECT_EQ(status.code, 0) << status.output;
+  EXPECT_EQ(last_word(status.output), "succeeded");
+  const CliResult list = run_tandem("list" + dom);
+  EXPECT_THAT(list.output, HasSubstr(job));
+  const CliResult fetch = run_tandem("fetch " + job + " --out " + (dir / "f").string() + dom);
+  EXPECT_EQ(fetch.code, 0) << fetch.output;
+  EXPECT_EQ(read_json(dir / "f" / "report.json")["parts"].size(), 4u);
+  // Failures: one line, non-zero.
+  const CliResult unknown = run_tandem("status j-0000000000000000" + dom);
+  EXPECT_NE(unknown.code, 0);
+  EXPECT_THAT(unknown.output, HasSubstr("unknown job 'j-0000000000000000'"));
+  const CliResult nodaemon = run_tandem("list --domain " + std::to_string((d.domain() + 100) % 230));
+  EXPECT_NE(nodaemon.code, 0);
+  EXPECT_THAT(nodaemon.output, HasSubstr("no tandemd"));
+  for (const char* cmd : {"submit", "status", "watch", "cancel", "list", "fetch"}) {
+    const CliResult help = run_tandem(std::string(cmd) + " --help");
+    EXPECT_EQ(help.code, 0) << cmd;
+    EXPECT_THAT(help.output, HasSubstr("--domain")) << cmd;
+  }
+}
+
+TEST(Service, TenConcurrentJobsFromThreeClientsAllCompleteUnmixed) {
+  TempDir dir;
+  Daemon d(dir / "data", test_domain(), 3);
+  const std::vector<std::string> examples{"peg", "bracket", "stool"};
+  for (const auto& e : examples) ASSERT_EQ(run_tandem("example " + e + " --out " + (dir / e).string()).code, 0);
+  struct Sent {
+    std::string example;
+    std::uint64_t seed;
+    std::string job;
+    JobInfo final;
+    std::vector<std::string> parts;
+  };
+  std::vector<std::vector<Sent>> per_client(3);
+  for (int i = 0; i < 10; ++i) per_client[i % 3].push_back({examples[i % 3], static_cast<std::uint64_t>(100 + i), "", {}, {}});
+  std::vector<std::thread> threads;
+  std::vector<std::string> errors(3);
+  for (int c = 0; c < 3; ++c)
+    threads.emplace_back([&, c] {
+      try {
+        Client client(settings_for(d));
+        for (auto& s : per_client[c]) {
+          tandem::client::SubmitOptions o;
+          o.seed = s.seed;
+          o.stages = "load";
+          s.job = client.submit(tandem::client::make_request(dir / s.example, o, client.client_id())).job_id;
+        }
+        for (auto& s : per_client[c]) {
+          s.final = client.watch(s.job, nullptr, kJobTimeout);
+          if (s.final.state != JobState::SUCCEEDED) continue;
+          client.fetch(s.job, dir / ("out-" + s.job));
+        }
+      } catch (const std::exception& e) {
+        errors[c] = e.what();
+      }
+    });
+  for (auto& t : threads) t.join();
+  std::set<std::string> jobs;
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_EQ(errors[c], "") << "client " << c;
+    for (const auto& s : per_client[c]) {
+      jobs.insert(s.job);
+      EXPECT_EQ(s.final.state, JobState::SUCCEEDED) << s.job << ": " << s.final.error;
+      const auto report = read_json(dir / ("out-" + s.job) / "report.json");
+      EXPECT_EQ(report["seed"], s.seed) << s.job;
+      std::set<std::string> got, want;
+      for (const auto& p : report["parts"]) got.insert(p["id"]);
+      for (const auto& e : fs::directory_iterator(dir / s.example))
+        if (e.path().extension() != ".json") want.insert(e.path().stem());
+      EXPECT_EQ(got, want) << s.job;
+    }
+  }
+  EXPECT_EQ(jobs.size(), 10u);
+}
+
+TEST(Service, BadRequestsFailWithTheirReasonAndTheDaemonKeepsServing) {
+  TempDir dir;
+  Daemon d(dir / "data", test_domain());
+  Client client(settings_for(d));
+  const auto good = [&] { return peg_load_request(dir, client); };
+  const auto expect_failed = [&](tandem::idl::JobRequest r, const std::string& reason) {
+    const JobInfo first = client.submit(r);
+    const JobInfo j = first.terminal() ? first : client.watch(first.job_id, nullptr, kJobTimeout);
+    EXPECT_EQ(j.state, JobState::FAILED) << reason;
+    EXPECT_THAT(j.error, HasSubstr(reason));
+  };
+  {
+    auto r = good();
+    r.parts().clear();
+    expect_failed(r, "request has no parts");
+  }
+  {
+    auto r = good();
+    r.parts()[0].data().assign(300, 'x');  // not an OBJ any more
+    r.parts()[0].declared_size(300);
+    expect_failed(r, r.parts()[0].name());  // the load stage names the part
+  }
+  {
+    auto r = good();
+    r.parts()[0].declared_size(2ull << 30);
+    expect_failed(r, "declared size 2147483648 bytes exceeds the limit");
+  }
+  {
+    auto r = good();
+    const auto part = r.parts()[0];
+    r.parts().clear();
+    for (int i = 0; i < 10000; ++i) {
+      auto p = part;
+      p.name("p" + std::to_string(i));
+      r.parts().push_back(p);
+    }
+    expect_failed(r, "request has 10000 parts, the limit is 64");
+  }
+  {
+    auto r = good();
+    r.workcell("robotron");
+    expect_failed(r, "unknown workcell 'robotron'");
+  }
+  {
+    auto r = good();
+    r.unit("inch");
+    expect_failed(r, "unknown unit 'inch', expected one of mm, cm, m");
+  }
+  {
+    auto r = good();
+    r.parts()[0].format("exe");
+    expect_failed(r, "unsupported format 'exe'");
+  }
+  const JobInfo ok = client.watch(client.submit(good()).job_id, nullptr, kJobTimeout);
+  EXPECT_EQ(ok.state, JobState::SUCCEEDED) << ok.error;
+}
+
+TEST(Service, SameRequestIdIsTheSameJob) {
+  TempDir dir;
+  Daemon d(dir / "data", test_domain());
+  Client client(settings_for(d));
+  const auto r = peg_load_request(dir, client);
+  const JobInfo a = client.submit(r);
+  client.watch(a.job_id, nullptr, kJobTimeout);
+  const JobInfo b = client.submit(r);
+  EXPECT_EQ(a.job_id, b.job_id);
+  EXPECT_EQ(client.list().size(), 1u);
+}
+
+TEST(Service, KillDuringPrecedenceThenRestartCompletesWithTheSameResult) {
+  TempDir dir;
+  ASSERT_EQ(run_tandem("example stool --out " + (dir / "stool").string()).code, 0);
+  const CliResult plan = run_tandem("plan " + (dir / "stool").string() + " --out " + (dir / "plan").string() + " --seed 11");
+  ASSERT_EQ(plan.code, 0) << plan.output;
+  std::string job;
+  {
+    Daemon d(dir / "data", test_domain());
+    Client client(settings_for(d));
+    tandem::client::SubmitOptions o;
+    o.seed = 11;
+    job = client.submit(tandem::client::make_request(dir / "stool", o, client.client_id())).job_id;
+    const JobInfo running = wait_until(client, job, [](const JobInfo& j) {
+      return j.terminal() || (j.state == JobState::RUNNING && j.stage == "precedence");
+    });
+    ASSERT_EQ(running.state, JobState::RUNNING) << "the job finished before it could be killed: " << running.error;
+    d.kill9();
+  }
+  Daemon d(dir / "data", test_domain());
+  Client client(settings_for(d));
+  const JobInfo done = wait_until(client, job, [](const JobInfo& j) { return j.terminal(); });
+  ASSERT_EQ(done.state, JobState::SUCCEEDED) << done.error;
+  client.fetch(job, dir / "fetched");
+  expect_same_artifacts(dir / "plan", dir / "fetched");
+  for (const auto& [stage, n] : stage_rows(dir / "data" / "jobs.db", job)) EXPECT_EQ(n, 1) << stage;
+  EXPECT_FALSE(stage_rows(dir / "data" / "jobs.db", job).empty());
+}
+
+TEST(Service, CancelDuringTheLongestStage) {
+  TempDir dir;
+  ASSERT_EQ(run_tandem("example stool --out " + (dir / "stool").string()).code, 0);
+  Daemon d(dir / "data", test_domain());
+  Client client(settings_for(d));
+  const std::string job =
+      client.submit(tandem::client::make_request(dir / "stool", {}, client.client_id())).job_id;
+  const JobInfo running = wait_until(client, job, [](const JobInfo& j) {
+    return j.terminal() || (j.state == JobState::RUNNING && j.stage == "precedence");
+  });
+  ASSERT_EQ(running.state, JobState::RUNNING);
+  const auto t0 = std::chrono::steady_clock::now();
+  const JobInfo cancelled = client.cancel(job);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(cancelled.state, JobState::CANCELLED);
+  EXPECT_LE(seconds, 5.0);  // the contract is 1 s; measured precisely in bench_service
+  // The daemon keeps serving, and the cancelled state is what a late subscriber sees.
+  Client late(settings_for(d));
+  EXPECT_EQ(late.status(job).state, JobState::CANCELLED);
+  const CliResult fetch = run_tandem("fetch " + job + " --out " + (dir / "f").string() + " --domain " + std::to_string(d.domain()));
+  EXPECT_NE(fetch.code, 0);
+  EXPECT_THAT(fetch.output, HasSubstr("has no artifacts"));
+}
+
+TEST(Service, SigtermExitsZeroAndTheJobResumesOnRestart) {
+  TempDir dir;
+  ASSERT_EQ(run_tandem("example stool --out " + (dir / "stool").string()).code, 0);
+  std::string job;
+  {
+    Daemon d(dir / "data", test_domain());
+    Client client(settings_for(d));
+    job = client.submit(tandem::client::make_request(dir / "stool", {}, client.client_id())).job_id;
+    wait_until(client, job, [](const JobInfo& j) { return j.terminal() || j.stage == "precedence"; });
+    EXPECT_EQ(d.terminate(), 0);
+  }
+  Daemon d(dir / "data", test_domain());
+  Client client(settings_for(d));
+  EXPECT_EQ(wait_until(client, job, [](const JobInfo& j) { return j.terminal(); }).state, JobState::SUCCEEDED);
+}
