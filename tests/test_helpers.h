@@ -54,9 +54,11 @@ struct CliRun {
   std::string output;
 };
 
-/// Runs build/bin/tandem with `args` (needs TANDEM_BIN_DIR, set for every test target).
-inline CliRun run_tandem(const std::string& args) {
-  const std::string cmd = std::string(TANDEM_BIN_DIR) + "/tandem " + args + " 2>&1";
+/// Runs build/bin/tandem with `args` (needs TANDEM_BIN_DIR, set for every test target), killed after `timeout_s`
+/// seconds (coreutils timeout; exit code 124) so a stuck command cannot hang CI.
+inline CliRun run_tandem(const std::string& args, int timeout_s = 600) {
+  const std::string cmd =
+      "timeout " + std::to_string(timeout_s) + " " + std::string(TANDEM_BIN_DIR) + "/tandem " + args + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   std::string out;
   char buf[4096];

@@ -14,6 +14,7 @@
 #include <iostream>
 #include <thread>
 
+#include "service_helpers.h"
 #include "tandem/client/client.h"
 #include "test_helpers.h"
 
@@ -21,93 +22,19 @@ using ::testing::HasSubstr;
 using tandem::client::Client;
 using tandem::client::JobInfo;
 using tandem::idl::JobState;
+using tandem::test::Daemon;
+using tandem::test::kJobTimeout;
+using tandem::test::last_word;
+using tandem::test::peg_load_request;
+using tandem::test::run_tandem;
+using tandem::test::settings_for;
 using tandem::test::TempDir;
+using tandem::test::test_domain;
+using CliResult = tandem::test::CliRun;
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
 namespace {
-
-constexpr auto kJobTimeout = 60s;
-
-/// A distinct domain per test process (ctest runs every test in its own process), away from the default 0.
-int test_domain() { return 20 + static_cast<int>(getpid() % 200); }
-
-/// One tandemd child process; killed with SIGKILL at destruction if still running.
-class Daemon {
- public:
-  Daemon(fs::path data_dir, int domain, int workers = 2) : data_dir_(std::move(data_dir)), domain_(domain), workers_(workers) {
-    start();
-  }
-  ~Daemon() {
-    kill9();
-    if (::testing::Test::HasFailure()) {  // the daemon's side of a failure
-      std::ifstream in(data_dir_.parent_path() / "tandemd.log");
-      std::cerr << "---- tandemd log ----\n" << in.rdbuf() << "---------------------\n";
-    }
-  }
-
-  void start() {
-    const std::string bin = std::string(TANDEM_BIN_DIR) + "/tandemd";
-    const std::string log = (data_dir_.parent_path() / "tandemd.log").string();
-    pid_ = fork();
-    if (pid_ == 0) {
-      std::freopen(log.c_str(), "a", stderr);
-      const std::string domain = std::to_string(domain_), workers = std::to_string(workers_);
-      execl(bin.c_str(), bin.c_str(), "--data-dir", data_dir_.c_str(), "--domain", domain.c_str(), "--workers",
-            workers.c_str(), static_cast<char*>(nullptr));
-      _exit(127);
-    }
-  }
-  void kill9() {
-    if (pid_ <= 0) return;
-    ::kill(pid_, SIGKILL);
-    waitpid(pid_, nullptr, 0);
-    pid_ = -1;
-  }
-  /// SIGTERM, then the exit code (-1 if it did not exit within 30 s; it is then killed).
-  int terminate() {
-    ::kill(pid_, SIGTERM);
-    for (int i = 0; i < 300; ++i) {
-      int status = 0;
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-      }
-      std::this_thread::sleep_for(100ms);
-    }
-    kill9();
-    return -1;
-  }
-  int domain() const { return domain_; }
-  const fs::path& data_dir() const { return data_dir_; }
-
- private:
-  fs::path data_dir_;
-  int domain_, workers_;
-  pid_t pid_ = -1;
-};
-
-struct CliResult {
-  int code;
-  std::string output;
-};
-
-/// Runs `tandem ARGS` (stdout + stderr), bounded by coreutils timeout.
-CliResult run_tandem(const std::string& args) {
-  const std::string cmd = "timeout 120 " + std::string(TANDEM_BIN_DIR) + "/tandem " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
-  const int status = pclose(pipe);
-  return CliResult{WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
-
-std::string last_word(const std::string& s) {
-  const auto end = s.find_last_not_of(" \n");
-  const auto begin = s.find_last_of(" \n", end);
-  return s.substr(begin + 1, end - begin);
-}
 
 nlohmann::json read_json(const fs::path& file) {
   std::ifstream in(file);
@@ -143,12 +70,6 @@ void expect_same_artifacts(const fs::path& a, const fs::path& b) {
   }
 }
 
-Client::Settings settings_for(const Daemon& d) {
-  Client::Settings s;
-  s.domain = d.domain();
-  return s;
-}
-
 /// Polls the job until `pred` holds (bounded); returns the last status seen.
 JobInfo wait_until(Client& c, const std::string& job, const std::function<bool(const JobInfo&)>& pred,
                    std::chrono::seconds timeout = kJobTimeout) {
@@ -175,16 +96,6 @@ std::vector<std::pair<std::string, int>> stage_rows(const fs::path& db_file, con
   sqlite3_finalize(s);
   sqlite3_close(db);
   return rows;
-}
-
-/// A load-only request for the peg example (written into dir/peg on first use), with a fresh request_id.
-tandem::idl::JobRequest peg_load_request(const TempDir& dir, const Client& client) {
-  if (!fs::exists(dir / "peg")) {
-    EXPECT_EQ(run_tandem("example peg --out " + (dir / "peg").string()).code, 0);
-  }
-  tandem::client::SubmitOptions o;
-  o.stages = "load";
-  return tandem::client::make_request(dir / "peg", o, client.client_id());
 }
 
 /// Submits `assembly` through the CLI with --wait --out and checks it against an in-process `tandem plan`.
@@ -438,4 +349,60 @@ TEST(Service, SigtermExitsZeroAndTheJobResumesOnRestart) {
   Daemon d(dir / "data", test_domain());
   Client client(settings_for(d));
   EXPECT_EQ(wait_until(client, job, [](const JobInfo& j) { return j.terminal(); }).state, JobState::SUCCEEDED);
+}
+
+TEST(Service, CrashAfterACompletedStageResumesFromItsCheckpoint) {
+  TempDir dir;
+  ASSERT_EQ(run_tandem("example stool --out " + (dir / "stool").string()).code, 0);
+  std::string job;
+  {
+    Daemon d(dir / "data", test_domain());
+    Client client(settings_for(d));
+    tandem::client::SubmitOptions o;
+    o.seed = 5;
+    job = client.submit(tandem::client::make_request(dir / "stool", o, client.client_id())).job_id;
+    const JobInfo done = wait_until(client, job, [](const JobInfo& j) { return j.terminal(); });
+    ASSERT_EQ(done.state, JobState::SUCCEEDED) << done.error;
+    client.fetch(job, dir / "first");
+    d.kill9();
+  }
+  // Put the store and the job folder in the state a kill -9 leaves between the commit of the precedence checkpoint
+  // and the final commit: the job still RUNNING, no artifacts recorded, out/ gone.
+  const fs::path db_file = dir / "data" / "jobs.db";
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(db_file.c_str(), &db), SQLITE_OK);
+    const std::string sql = "UPDATE jobs SET state = " + std::to_string(static_cast<int>(JobState::RUNNING)) +
+                            " WHERE job_id = '" + job + "'; DELETE FROM artifacts WHERE job_id = '" + job + "';" +
+                            "SELECT COUNT(*) FROM stage_results WHERE job_id = '" + job +
+                            "' AND stage = 'precedence' AND output LIKE '%tandem.precedence/1%';";
+    int checkpoints = -1;
+    char* err = nullptr;
+    sqlite3_exec(
+        db, sql.c_str(),
+        [](void* n, int, char** v, char**) {
+          *static_cast<int*>(n) = std::atoi(v[0]);
+          return 0;
+        },
+        &checkpoints, &err);
+    ASSERT_EQ(err, nullptr) << err;
+    sqlite3_close(db);
+    EXPECT_EQ(checkpoints, 1) << "the precedence checkpoint is committed when the stage finishes";
+  }
+  fs::remove_all(dir / "data" / "jobs" / job / "out");
+  Daemon d(dir / "data", test_domain());
+  Client client(settings_for(d));
+  const JobInfo done = wait_until(client, job, [](const JobInfo& j) { return j.terminal(); });
+  ASSERT_EQ(done.state, JobState::SUCCEEDED) << done.error;
+  client.fetch(job, dir / "second");
+  const auto report = read_json(dir / "second" / "report.json");
+  ASSERT_EQ(report["stages"].size(), 2u);
+  EXPECT_EQ(report["stages"][1]["name"], "precedence");
+  EXPECT_EQ(report["stages"][1].value("resumed", false), true) << "resumed from the checkpoint, not recomputed";
+  for (const char* f : {"precedence.json", "precedence.dot"}) {
+    std::ifstream a(dir / "first" / f, std::ios::binary), b(dir / "second" / f, std::ios::binary);
+    EXPECT_EQ(std::string(std::istreambuf_iterator<char>(a), {}), std::string(std::istreambuf_iterator<char>(b), {}))
+        << f;
+  }
+  for (const auto& [stage, n] : stage_rows(db_file, job)) EXPECT_EQ(n, 1) << stage;
 }

@@ -169,16 +169,26 @@ struct Client::Impl : dds::DataReaderListener {
     cv.notify_all();
   }
 
+  /// `w`, created on first use; a refusal (with security: the identity may not publish the topic) is a ClientError.
+  dds::DataWriter& writer(dds::DataWriter*& w, idl::Topic t) {
+    try {
+      if (!w) w = dds->writer(t);
+    } catch (const std::exception& e) {
+      throw ClientError(e.what());
+    }
+    return *w;
+  }
+
   /// Waits until `writer` reaches the daemon; throws a one-line reason otherwise.
   void require_matched(dds::DataWriter& writer, const char* what) {
     if (!idl::wait_matched(writer, settings.discovery_timeout))
       throw ClientError(std::string("no tandemd answers ") + what + " on DDS domain " + std::to_string(dds->domain()) +
-                        " (is the daemon running with the same --domain?)");
+                        " (is the daemon running with the same --domain and --security?)");
   }
   void require_daemon() {
     if (!idl::wait_matched(*status_reader, settings.discovery_timeout))
       throw ClientError("no tandemd found on DDS domain " + std::to_string(dds->domain()) +
-                        " (is the daemon running with the same --domain?)");
+                        " (is the daemon running with the same --domain and --security?)");
   }
 
   /// Waits (lock held on `mutex`) until `done()` or until the retained status history has stopped arriving: no
@@ -210,9 +220,9 @@ Client::Client(Settings settings) : impl_(std::make_unique<Impl>()) {
   impl_->settings = std::move(settings);
   if (impl_->settings.client_id.empty()) impl_->settings.client_id = default_client_id();
   try {
-    impl_->dds = std::make_unique<idl::Dds>(idl::resolve_domain(impl_->settings.domain),
-                                            idl::resolve_profile_file(impl_->settings.profile_file),
-                                            impl_->settings.participant_profile);
+    const Settings& s = impl_->settings;
+    impl_->dds = std::make_unique<idl::Dds>(idl::resolve_domain(s.domain), idl::resolve_profile_file(s.profile_file),
+                                            s.participant_profile, idl::SecurityConfig{s.security_dir, s.identity});
     impl_->status_reader = impl_->dds->reader(idl::Topic::Status, impl_.get());
   } catch (const ClientError&) {
     throw;
@@ -230,8 +240,7 @@ int Client::domain() const { return impl_->dds->domain(); }
 
 JobInfo Client::submit(const idl::JobRequest& request, std::chrono::milliseconds timeout) {
   Impl& d = *impl_;
-  if (!d.request_writer) d.request_writer = d.dds->writer(idl::Topic::Request);
-  d.require_matched(*d.request_writer, "job requests");
+  d.require_matched(d.writer(d.request_writer, idl::Topic::Request), "job requests");
   d.require_daemon();
   idl::JobRequest copy = request;
   if (!d.request_writer->write(&copy)) throw ClientError("cannot send the job request (DDS write failed)");
@@ -284,8 +293,7 @@ JobInfo Client::cancel(const std::string& job_id, std::chrono::milliseconds time
   Impl& d = *impl_;
   const JobInfo current = status(job_id);
   if (current.terminal()) return current;
-  if (!d.cancel_writer) d.cancel_writer = d.dds->writer(idl::Topic::Cancel);
-  d.require_matched(*d.cancel_writer, "cancel requests");
+  d.require_matched(d.writer(d.cancel_writer, idl::Topic::Cancel), "cancel requests");
   idl::CancelRequest c;
   c.job_id(job_id);
   c.client_id(d.settings.client_id);
@@ -313,8 +321,7 @@ std::vector<FetchedFile> Client::fetch(const std::string& job_id, const fs::path
                                        std::chrono::milliseconds timeout) {
   Impl& d = *impl_;
   if (!d.artifact_reader) d.artifact_reader = d.dds->reader(idl::Topic::Artifact, &d);
-  if (!d.fetch_writer) d.fetch_writer = d.dds->writer(idl::Topic::Fetch);
-  d.require_matched(*d.fetch_writer, "fetch requests");
+  d.require_matched(d.writer(d.fetch_writer, idl::Topic::Fetch), "fetch requests");
   if (!idl::wait_matched(*d.artifact_reader, d.settings.discovery_timeout))
     throw ClientError("no tandemd publishes artifacts on DDS domain " + std::to_string(d.dds->domain()));
   idl::FetchRequest f;

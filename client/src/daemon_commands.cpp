@@ -16,6 +16,7 @@ struct DaemonCommands::Options {
            *fetch = nullptr;
   int domain = -1;
   std::string profile;
+  std::string security, identity = "client";
   std::string dir, out, job;
   SubmitOptions submit_options;
   bool wait = false;
@@ -23,9 +24,13 @@ struct DaemonCommands::Options {
 
 namespace {
 
-void add_connection(CLI::App* cmd, int& domain, std::string& profile) {
+void add_connection(CLI::App* cmd, int& domain, std::string& profile, std::string& security, std::string& identity) {
   cmd->add_option("--domain", domain, "DDS domain id of the daemon (default: $TANDEM_DOMAIN, else 0)");
   cmd->add_option("--profile", profile, "Fast DDS XML profile file (default: $TANDEM_DDS_PROFILE, else the shipped one)");
+  cmd->add_option("--security", security,
+                  "DDS Security folder made by scripts/make-certs.sh (needed when tandemd runs with --security)");
+  cmd->add_option("--identity", identity, "With --security: the identity subfolder to use (client, readonly, ...)")
+      ->capture_default_str();
 }
 
 /// Feeds status samples into the terminal progress bar (plain lines when stderr is not a terminal).
@@ -70,7 +75,8 @@ DaemonCommands::DaemonCommands(CLI::App& app) : o_(std::make_unique<Options>()) 
   for (CLI::App* cmd : {o.status, o.watch, o.cancel, o.fetch}) cmd->add_option("JOB", o.job, "Job id")->required();
   o.fetch->add_option("--out", o.out, "Folder to write the artifacts into")->required();
   o.list = app.add_subcommand("list", "List the jobs the daemon knows, oldest first");
-  for (CLI::App* cmd : {o.submit, o.status, o.watch, o.cancel, o.list, o.fetch}) add_connection(cmd, o.domain, o.profile);
+  for (CLI::App* cmd : {o.submit, o.status, o.watch, o.cancel, o.list, o.fetch})
+    add_connection(cmd, o.domain, o.profile, o.security, o.identity);
 }
 
 DaemonCommands::~DaemonCommands() = default;
@@ -87,6 +93,8 @@ int DaemonCommands::run() {
     Client::Settings settings;
     settings.domain = o.domain;
     settings.profile_file = o.profile;
+    settings.security_dir = o.security;
+    settings.identity = o.identity;
     Client client(settings);
     if (o.submit->parsed()) {
       if (!o.out.empty() && !o.wait) throw ClientError("--out needs --wait (or use `tandem fetch JOB --out DIR`)");

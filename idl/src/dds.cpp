@@ -56,6 +56,30 @@ void load_profiles_once(const std::string& file) {
   loaded = file;
 }
 
+/// The Fast DDS DDS Security properties for one identity; checks first that every file is there, so a wrong folder
+/// is named in one line instead of in the plugins' log.
+void add_security_properties(dds::DomainParticipantQos& qos, const SecurityConfig& security) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::absolute(security.dir), id = dir / security.identity;
+  const auto uri = [&](const fs::path& file) {
+    if (!fs::is_regular_file(file))
+      throw std::runtime_error("--security " + security.dir.string() + ": missing " + file.string() +
+                               " (create the folder with scripts/make-certs.sh " + security.dir.string() + ")");
+    return "file://" + file.string();
+  };
+  auto& props = qos.properties().properties();
+  const auto set = [&](const std::string& name, const std::string& value) { props.emplace_back(name, value); };
+  set("dds.sec.auth.plugin", "builtin.PKI-DH");
+  set("dds.sec.auth.builtin.PKI-DH.identity_ca", uri(dir / "ca.pem"));
+  set("dds.sec.auth.builtin.PKI-DH.identity_certificate", uri(id / "cert.pem"));
+  set("dds.sec.auth.builtin.PKI-DH.private_key", uri(id / "key.pem"));
+  set("dds.sec.access.plugin", "builtin.Access-Permissions");
+  set("dds.sec.access.builtin.Access-Permissions.permissions_ca", uri(dir / "ca.pem"));
+  set("dds.sec.access.builtin.Access-Permissions.governance", uri(dir / "governance.p7s"));
+  set("dds.sec.access.builtin.Access-Permissions.permissions", uri(id / "permissions.p7s"));
+  set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
 template <typename Status, typename Entity, typename Get>
 bool wait_for(Entity& e, std::chrono::milliseconds timeout, Get get) {
   const auto end = std::chrono::steady_clock::now() + timeout;
@@ -102,10 +126,21 @@ std::string resolve_profile_file(const std::string& explicit_path) {
   return TANDEM_DDS_PROFILE_DEFAULT;
 }
 
-Dds::Dds(int domain, const std::string& profile_file, const std::string& participant_profile) : domain_(domain) {
+Dds::Dds(int domain, const std::string& profile_file, const std::string& participant_profile,
+         const SecurityConfig& security)
+    : domain_(domain), security_(security) {
   load_profiles_once(profile_file);
   auto* factory = dds::DomainParticipantFactory::get_instance();
-  participant_ = factory->create_participant_with_profile(domain, participant_profile);
+  dds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(participant_profile, qos) != ReturnCode_t::RETCODE_OK)
+    throw std::runtime_error(profile_file + ": has no participant profile '" + participant_profile + "'");
+  if (security_.enabled()) add_security_properties(qos, security_);
+  participant_ = factory->create_participant(domain, qos);
+  if (!participant_ && security_.enabled())
+    throw std::runtime_error("DDS Security refused identity '" + security_.identity + "' of " + security_.dir.string() +
+                             " on domain " + std::to_string(domain) +
+                             " (certificate, key or signed governance/permissions invalid or not from ca.pem; see the "
+                             "Fast DDS log above; scripts/make-certs.sh recreates what does not verify)");
   if (!participant_)
     throw std::runtime_error(profile_file + ": cannot create a DDS participant from profile '" + participant_profile +
                              "' on domain " + std::to_string(domain));
@@ -128,6 +163,9 @@ Dds::~Dds() {
 dds::DataWriter* Dds::writer(Topic t, dds::DataWriterListener* listener) {
   const std::string profile = std::string("tandem_") + profile_stem(t) + "_writer";
   dds::DataWriter* w = publisher_->create_datawriter_with_profile(topics_[static_cast<int>(t)], profile, listener);
+  if (!w && security_.enabled())  // the profiles are fine without security: access control said no
+    throw std::runtime_error("DDS Security identity '" + security_.identity + "' may not publish " +
+                             topic_name(t) + " (its permissions.p7s does not allow it)");
   if (!w) throw std::runtime_error("cannot create the DDS writer of " + std::string(topic_name(t)) + " from profile " + profile);
   return w;
 }
@@ -135,6 +173,9 @@ dds::DataWriter* Dds::writer(Topic t, dds::DataWriterListener* listener) {
 dds::DataReader* Dds::reader(Topic t, dds::DataReaderListener* listener) {
   const std::string profile = std::string("tandem_") + profile_stem(t) + "_reader";
   dds::DataReader* r = subscriber_->create_datareader_with_profile(topics_[static_cast<int>(t)], profile, listener);
+  if (!r && security_.enabled())
+    throw std::runtime_error("DDS Security identity '" + security_.identity + "' may not subscribe to " +
+                             topic_name(t) + " (its permissions.p7s does not allow it)");
   if (!r) throw std::runtime_error("cannot create the DDS reader of " + std::string(topic_name(t)) + " from profile " + profile);
   if (r->get_qos().reliability().kind != dds::RELIABLE_RELIABILITY_QOS)
     throw std::runtime_error("DDS reader profile " + profile + " is not RELIABLE (Fast DDS reader default)");

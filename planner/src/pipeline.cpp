@@ -89,12 +89,20 @@ PlanResult run_plan(const fs::path& assembly_dir, const PlanOptions& options, Ex
     r.warnings = r.assembly->warnings;
     progress.progress("load", 1.0, std::to_string(r.assembly->parts.size()) + " parts");
     if (options.until >= Stage::Precedence) {
-      const auto t1 = std::chrono::steady_clock::now();
-      PrecedenceOptions popt = options.precedence;
-      popt.seed = options.seed;
-      r.precedence = plan_precedence(*r.assembly, popt, executor, cancel, progress);
-      r.stage_seconds.emplace_back("precedence",
-                                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
+      if (auto it = options.resume.find(Stage::Precedence); it != options.resume.end()) {
+        r.precedence = precedence_from_json(it->second.output, *r.assembly);
+        r.stage_seconds.emplace_back("precedence", it->second.seconds);
+        r.resumed_stages.push_back("precedence");
+        progress.progress("precedence", 1.0, "resumed from its checkpoint");
+      } else {
+        const auto t1 = std::chrono::steady_clock::now();
+        PrecedenceOptions popt = options.precedence;
+        popt.seed = options.seed;
+        r.precedence = plan_precedence(*r.assembly, popt, executor, cancel, progress);
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+        r.stage_seconds.emplace_back("precedence", seconds);
+        if (options.on_stage_done) options.on_stage_done(Stage::Precedence, {precedence_json(*r.precedence), seconds});
+      }
       if (r.precedence->status != "succeeded") {
         r.status = r.precedence->status;
         r.error = "precedence: " + r.precedence->message;
@@ -124,6 +132,8 @@ nlohmann::json report_json(const PlanResult& r) {
   j["stages"] = nlohmann::json::array();
   for (const auto& [name, s] : r.stage_seconds) {
     nlohmann::json stage = {{"name", name}, {"seconds", s}};
+    if (std::find(r.resumed_stages.begin(), r.resumed_stages.end(), name) != r.resumed_stages.end())
+      stage["resumed"] = true;
     if (name == "precedence" && r.precedence) stage["counters"] = precedence_json(*r.precedence)["counters"];
     j["stages"].push_back(stage);
   }

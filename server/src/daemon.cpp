@@ -138,7 +138,8 @@ void Daemon::start() {
   fs::create_directories(options_.data_dir / "jobs");
   store_ = std::make_unique<JobStore>(options_.data_dir / "jobs.db");
   executor_ = std::make_unique<planner::ThreadPoolExecutor>(0);
-  dds_ = std::make_unique<idl::Dds>(options_.domain, options_.profile_file, options_.participant_profile);
+  dds_ = std::make_unique<idl::Dds>(options_.domain, options_.profile_file, options_.participant_profile,
+                                    options_.security);
   listener_ = std::make_unique<Listener>(*this);
   status_writer_ = dds_->writer(idl::Topic::Status);
   result_writer_ = dds_->writer(idl::Topic::Result);
@@ -165,8 +166,7 @@ void Daemon::start() {
 
 void Daemon::recover() {
   // Finished jobs: republish their last status and result, so they stay visible and fetchable after a restart.
-  // Unfinished jobs: re-run from the stored request. Per-stage resume needs a pipeline entry point that starts
-  // from stored stage outputs, which run_plan does not offer yet; a deterministic re-run gives the same result.
+  // Unfinished jobs: queued again; run_job resumes them after their last stored stage checkpoint.
   for (JobRecord& j : store_->all()) {
     if (idl::is_terminal(j.state)) {
       publish(j);
@@ -417,6 +417,18 @@ void Daemon::run_job(const std::string& id) {
     opt.load.max_parts = options_.limits.max_parts;
     if (!rec.unit.empty()) opt.load.unit = planner::parse_unit(rec.unit, "unit");
     opt.until = rec.stages.empty() ? planner::implemented_stages().back() : planner::parse_stages(rec.stages);
+    // Stages finished in an earlier attempt resume from their stored output; a checkpoint that no longer parses
+    // is recomputed rather than trusted.
+    for (const auto& c : store_->stage_checkpoints(id)) {
+      try {
+        opt.resume[planner::parse_stages(c.stage)] = {nlohmann::json::parse(c.output), c.seconds};
+      } catch (const std::exception& e) {
+        log(id + ": ignoring the " + c.stage + " checkpoint (" + e.what() + ")");
+      }
+    }
+    opt.on_stage_done = [&](planner::Stage stage, const planner::StageCheckpoint& c) {
+      store_->save_stage(id, planner::stage_name(stage), c.seconds, rec.attempts, c.output.dump());
+    };
     JobProgress progress(*this, a);
     result = planner::run_plan(input, opt, *executor_, a->token, progress);
     if (result.status != "cancelled") {

@@ -26,6 +26,7 @@ struct DaemonOptions {
   std::size_t workers = 2;  ///< jobs run at once; each job's stages share one process-wide TBB pool
   std::string profile_file;
   std::string participant_profile = "tandem_participant";
+  idl::SecurityConfig security;  ///< DDS Security identity (--security DIR: DIR/daemon); off when dir is empty
   RequestLimits limits;
 };
 

@@ -21,6 +21,7 @@ CREATE TABLE IF NOT EXISTS parts (
   PRIMARY KEY (job_id, name));
 CREATE TABLE IF NOT EXISTS stage_results (
   job_id TEXT NOT NULL, stage TEXT NOT NULL, seconds REAL NOT NULL, attempt INTEGER NOT NULL,
+  output TEXT,
   PRIMARY KEY (job_id, stage));
 CREATE TABLE IF NOT EXISTS artifacts (
   job_id TEXT NOT NULL, file_name TEXT NOT NULL, size INTEGER NOT NULL, sha256 TEXT NOT NULL,
@@ -246,6 +247,26 @@ void JobStore::finish(const JobRecord& j, const std::vector<std::pair<std::strin
     exec("ROLLBACK");
     throw;
   }
+}
+
+void JobStore::save_stage(const std::string& job_id, const std::string& stage, double seconds, int attempt,
+                          const std::string& output) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Stmt s(db_, "INSERT INTO stage_results (job_id, stage, seconds, attempt, output) VALUES (?1, ?2, ?3, ?4, ?5) "
+              "ON CONFLICT (job_id, stage) DO UPDATE SET seconds = excluded.seconds, attempt = excluded.attempt, "
+              "output = excluded.output");
+  s.text(1, job_id).text(2, stage).real(3, seconds).integer(4, attempt).text(5, output);
+  s.step();
+}
+
+std::vector<StageCheckpointRecord> JobStore::stage_checkpoints(const std::string& job_id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Stmt s(db_, "SELECT stage, seconds, output FROM stage_results WHERE job_id = ?1 AND output IS NOT NULL "
+              "ORDER BY stage");
+  s.text(1, job_id);
+  std::vector<StageCheckpointRecord> out;
+  while (s.step()) out.push_back({s.col_text(0), s.col_real(1), s.col_text(2)});
+  return out;
 }
 
 std::vector<ArtifactRecord> JobStore::artifacts(const std::string& job_id) {

@@ -40,6 +40,13 @@ struct ArtifactRecord {
   std::string sha256;
 };
 
+/// A finished stage's output kept for resuming an interrupted job (the stage's JSON document, as text).
+struct StageCheckpointRecord {
+  std::string stage;
+  double seconds = 0.0;
+  std::string output;
+};
+
 /// Thread-safe access to the SQLite job store.
 class JobStore {
  public:
@@ -64,6 +71,11 @@ class JobStore {
   void finish(const JobRecord& job, const std::vector<std::pair<std::string, double>>& stage_seconds,
               const std::vector<ArtifactRecord>& artifacts);
   std::vector<ArtifactRecord> artifacts(const std::string& job_id);
+  /// Commits a stage's checkpoint as soon as the stage finishes, so a kill -9 after it loses none of its work.
+  void save_stage(const std::string& job_id, const std::string& stage, double seconds, int attempt,
+                  const std::string& output);
+  /// The checkpoints stored for a job (stages that finished in an earlier attempt).
+  std::vector<StageCheckpointRecord> stage_checkpoints(const std::string& job_id);
 
  private:
   void exec(const char* sql);

@@ -21,6 +21,10 @@ int main(int argc, char** argv) {
   app.add_option("--participant-profile", opt.participant_profile,
                  "Participant profile in that file (tandem_participant = SHM + UDP loopback, tandem_participant_udp)")
       ->capture_default_str();
+  std::string security_dir;
+  app.add_option("--security", security_dir,
+                 "Turn on DDS Security with the files of DIR (made by scripts/make-certs.sh DIR): identity DIR/daemon; "
+                 "only authenticated clients allowed by their permissions can talk to the daemon");
   app.add_option("--max-parts", opt.limits.max_parts, "Refuse requests with more parts")->capture_default_str();
   app.add_option("--max-part-bytes", opt.limits.max_part_bytes, "Refuse a part mesh larger than this")
       ->capture_default_str();
@@ -39,6 +43,7 @@ int main(int argc, char** argv) {
     opt.data_dir = data_dir;
     opt.domain = tandem::idl::resolve_domain(domain);
     opt.profile_file = tandem::idl::resolve_profile_file(opt.profile_file);
+    if (!security_dir.empty()) opt.security = {security_dir, "daemon"};
     tandem::server::Daemon daemon(opt);
     daemon.start();
     int sig = 0;

@@ -1,11 +1,16 @@
 // precedence.json (tandem.precedence/1) and precedence.dot.
 #include <sstream>
 
+#include "tandem/planner/error.h"
 #include "tandem/planner/precedence.h"
 
 namespace tandem::planner {
 namespace {
 nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+Eigen::Vector3d to_vec(const nlohmann::json& j) {
+  return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()};
+}
 }  // namespace
 
 nlohmann::json precedence_json(const PrecedenceResult& r) {
@@ -47,6 +52,51 @@ nlohmann::json precedence_json(const PrecedenceResult& r) {
                    {"depth_queries", r.counters.depth_queries},
                    {"directions_checked", r.counters.directions_checked}};
   return j;
+}
+
+PrecedenceResult precedence_from_json(const nlohmann::json& j, const Assembly& assembly) {
+  auto known = [&](const std::string& id, const char* where) {
+    if (!assembly.find(id))
+      throw InputError(std::string("precedence checkpoint: ") + where + " names part '" + id +
+                       "', which is not in the assembly");
+    return id;
+  };
+  if (j.value("format", "") != "tandem.precedence/1")
+    throw InputError("precedence checkpoint: expected format tandem.precedence/1, got " + j.value("format", "none"));
+  PrecedenceResult r;
+  try {
+    r.status = j.at("status").get<std::string>();
+    r.message = j.value("message", "");
+    if (!j.at("base_part").is_null()) r.base_part = known(j.at("base_part").get<std::string>(), "base_part");
+    r.allowance_tolerance_m = j.at("detection_tolerance_m").get<double>();
+    for (const auto& p : j.at("parts")) {
+      PartMotion m;
+      m.id = known(p.at("id").get<std::string>(), "parts");
+      m.tier = p.at("tier").get<int>();
+      if (!p.at("direction").is_null()) m.direction = to_vec(p.at("direction"));
+      m.distance_m = p.at("distance_m").get<double>();
+      for (const auto& x : p.at("path")) m.path.push_back(to_vec(x));
+      r.parts.push_back(std::move(m));
+    }
+    r.tiers = j.at("tiers").get<std::vector<std::vector<std::string>>>();
+    for (const auto& e : j.at("edges")) {
+      PrecedenceEdge edge{known(e.at("before").get<std::string>(), "edges"),
+                          known(e.at("after").get<std::string>(), "edges"), {}};
+      for (const auto& x : e.at("contact_points")) edge.contact_points.push_back(to_vec(x));
+      r.edges.push_back(std::move(edge));
+    }
+    for (const auto& c : j.at("contact_graph")) r.contact_graph.emplace_back(c.at(0), c.at(1));
+    if (j.contains("blocked"))
+      for (const auto& b : j.at("blocked"))
+        r.blocked.push_back({known(b.at("id").get<std::string>(), "blocked"), to_vec(b.at("best_direction")),
+                             b.at("free_travel_m").get<double>(), b.at("blocker").get<std::string>()});
+    const auto& c = j.at("counters");
+    r.counters = {c.at("collision_queries").get<std::uint64_t>(), c.at("rays").get<std::uint64_t>(),
+                  c.at("depth_queries").get<std::uint64_t>(), c.at("directions_checked").get<std::uint64_t>()};
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("precedence checkpoint: malformed document (") + e.what() + ")");
+  }
+  return r;
 }
 
 std::string precedence_dot(const PrecedenceResult& r) {

@@ -60,6 +60,9 @@ class Client {
     std::string profile_file;
     std::string participant_profile = "tandem_participant";
     std::string client_id;  ///< "" = user@host:pid
+    /// DDS Security folder made by scripts/make-certs.sh ("" = no security); the client uses security_dir/identity.
+    std::filesystem::path security_dir;
+    std::string identity = "client";
     std::chrono::milliseconds discovery_timeout{10000};
   };
 

@@ -6,6 +6,7 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 
 #include <chrono>
+#include <filesystem>
 #include <string>
 
 #include "tandem/idl/tandem.h"
@@ -24,15 +25,27 @@ int resolve_domain(int explicit_domain);
 /// The XML profile file: `explicit_path` when not empty, else $TANDEM_DDS_PROFILE, else the file in server/.
 std::string resolve_profile_file(const std::string& explicit_path);
 
-/// One DomainParticipant (from the named participant profile) with every tandem type and topic registered.
+/// Which DDS Security identity a participant uses, in the folder layout of scripts/make-certs.sh: DIR/ca.pem (identity
+/// and permissions CA), DIR/governance.p7s, DIR/IDENTITY/{cert.pem,key.pem,permissions.p7s}. An empty dir = no
+/// security.
+struct SecurityConfig {
+  std::filesystem::path dir;
+  std::string identity;
+  bool enabled() const { return !dir.empty(); }
+};
+
+/// One DomainParticipant (from the named participant profile) with every tandem type and topic registered; with
+/// `security` enabled, DDS Security (PKI-DH, Access-Permissions, AES-GCM-GMAC) from that identity's files.
 class Dds {
  public:
-  Dds(int domain, const std::string& profile_file, const std::string& participant_profile = "tandem_participant");
+  Dds(int domain, const std::string& profile_file, const std::string& participant_profile = "tandem_participant",
+      const SecurityConfig& security = {});
   ~Dds();
   Dds(const Dds&) = delete;
   Dds& operator=(const Dds&) = delete;
 
-  /// Creates a writer with the topic's writer profile (one publisher per participant).
+  /// Creates a writer with the topic's writer profile (one publisher per participant). With security, throws when
+  /// the identity's permissions do not allow publishing the topic.
   eprosima::fastdds::dds::DataWriter* writer(Topic t, eprosima::fastdds::dds::DataWriterListener* listener = nullptr);
   /// Creates a reader with the topic's reader profile and checks that it came out RELIABLE (reader defaults are
   /// BEST_EFFORT in Fast DDS 2.9: a missing profile must not silently lose requests).
@@ -42,6 +55,7 @@ class Dds {
 
  private:
   int domain_;
+  SecurityConfig security_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

@@ -3,6 +3,8 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -22,6 +24,12 @@ Stage parse_stages(const std::string& list);
 /// Stages this build implements, in order; a request past the last one is refused with a clear error.
 const std::vector<Stage>& implemented_stages();
 
+/// The output of a finished stage, kept so an interrupted job resumes after it instead of recomputing it.
+struct StageCheckpoint {
+  nlohmann::json output;  ///< the stage's artifact document (e.g. tandem.precedence/1)
+  double seconds = 0.0;   ///< wall time of the run that produced it
+};
+
 /// What a plan run is asked to do.
 struct PlanOptions {
   LoadOptions load;
@@ -29,6 +37,11 @@ struct PlanOptions {
   std::uint64_t seed = 0;          ///< every random choice of the run derives from it
   Stage until = Stage::Load;       ///< stop after this stage
   PrecedenceOptions precedence;    ///< its seed is replaced by `seed`
+  /// Stages finished by an earlier, interrupted run of the same job: read back instead of recomputed. Loading is
+  /// always redone (it is the cheap parse of the input that every later stage refers to).
+  std::map<Stage, StageCheckpoint> resume;
+  /// Called when a stage finishes (not for resumed ones), so a caller can store its checkpoint durably.
+  std::function<void(Stage, const StageCheckpoint&)> on_stage_done;
 };
 
 /// Outcome of a run: the typed status, the loaded assembly and the per-stage wall times.
@@ -41,6 +54,7 @@ struct PlanResult {
   std::optional<Assembly> assembly;
   std::optional<PrecedenceResult> precedence;  ///< when the precedence stage ran
   std::vector<std::pair<std::string, double>> stage_seconds;
+  std::vector<std::string> resumed_stages;  ///< stages read back from a checkpoint
   std::vector<std::string> warnings;
 };
 

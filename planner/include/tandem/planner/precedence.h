@@ -90,6 +90,10 @@ PrecedenceResult plan_precedence(const Assembly& assembly, const PrecedenceOptio
 /// The `tandem.precedence/1` document.
 nlohmann::json precedence_json(const PrecedenceResult& result);
 
+/// Reads a `tandem.precedence/1` document back (the checkpoint of an interrupted job): precedence_json of the
+/// result reproduces the document exactly. Throws InputError when it is malformed or names parts not in `assembly`.
+PrecedenceResult precedence_from_json(const nlohmann::json& document, const Assembly& assembly);
+
 /// Graphviz rendering of the precedence graph (edge before → after), tiers as ranks.
 std::string precedence_dot(const PrecedenceResult& result);
 
