@@ -101,11 +101,17 @@
 
     <!-- tandem/job/cancel: RELIABLE, KEEP_ALL. -->
     <data_writer profile_name="tandem_cancel_writer">
-      <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <!-- Keyed samples (one instance per job / fetch): Fast DDS allows only 10 instances by default. -->
+        <resourceLimitsQos><max_samples>0</max_samples><max_instances>0</max_instances><max_samples_per_instance>0</max_samples_per_instance></resourceLimitsQos>
+      </topic>
       <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
     </data_writer>
     <data_reader profile_name="tandem_cancel_reader">
-      <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <!-- Keyed samples (one instance per job / fetch): Fast DDS allows only 10 instances by default. -->
+        <resourceLimitsQos><max_samples>0</max_samples><max_instances>0</max_instances><max_samples_per_instance>0</max_samples_per_instance></resourceLimitsQos>
+      </topic>
       <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
     </data_reader>
 
@@ -143,11 +149,17 @@
 
     <!-- tandem/job/fetch: RELIABLE, KEEP_ALL. -->
     <data_writer profile_name="tandem_fetch_writer">
-      <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <!-- Keyed samples (one instance per job / fetch): Fast DDS allows only 10 instances by default. -->
+        <resourceLimitsQos><max_samples>0</max_samples><max_instances>0</max_instances><max_samples_per_instance>0</max_samples_per_instance></resourceLimitsQos>
+      </topic>
       <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
     </data_writer>
     <data_reader profile_name="tandem_fetch_reader">
-      <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <!-- Keyed samples (one instance per job / fetch): Fast DDS allows only 10 instances by default. -->
+        <resourceLimitsQos><max_samples>0</max_samples><max_instances>0</max_instances><max_samples_per_instance>0</max_samples_per_instance></resourceLimitsQos>
+      </topic>
       <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
     </data_reader>
 

@@ -406,3 +406,22 @@ TEST(Service, CrashAfterACompletedStageResumesFromItsCheckpoint) {
   }
   for (const auto& [stage, n] : stage_rows(db_file, job)) EXPECT_EQ(n, 1) << stage;
 }
+
+TEST(Service, OneLongLivedClientFetchesAndCancelsMoreThanTenTimes) {
+  // Fetch requests and cancels are keyed samples: a writer with Fast DDS's default of 10 instances refused the
+  // 11th, and a long-lived client (an MES integration) stalled.
+  TempDir dir;
+  Daemon d(dir / "data", test_domain());
+  Client client(settings_for(d));
+  const std::string job = client.submit(peg_load_request(dir, client)).job_id;
+  ASSERT_EQ(wait_until(client, job, [](const JobInfo& j) { return j.terminal(); }).state, JobState::SUCCEEDED);
+  for (int i = 0; i < 12; ++i) {
+    const auto files = client.fetch(job, dir / ("fetch" + std::to_string(i)));
+    EXPECT_FALSE(files.empty()) << "fetch " << i;
+  }
+  for (int i = 0; i < 12; ++i) {
+    const std::string other = client.submit(peg_load_request(dir, client)).job_id;
+    const JobInfo after = client.cancel(other);
+    EXPECT_TRUE(after.state == JobState::CANCELLED || after.state == JobState::SUCCEEDED) << "cancel " << i;
+  }
+}

@@ -260,7 +260,10 @@ JobInfo Client::status(const std::string& job_id, std::chrono::milliseconds time
   Impl& d = *impl_;
   d.require_daemon();
   std::unique_lock<std::mutex> lock(d.mutex);
-  if (!d.wait_for_history(lock, timeout, [&] { return d.jobs.count(job_id) > 0; }))
+  // Until the first status sample arrives the history may simply not have been delivered yet (a daemon that has
+  // just started, a loaded machine): only a flowing history that went quiet proves the job unknown early.
+  const auto quiet = d.samples > 0 ? std::chrono::milliseconds(1500) : timeout;
+  if (!d.wait_for_history(lock, timeout, [&] { return d.jobs.count(job_id) > 0; }, quiet))
     throw ClientError("unknown job '" + job_id + "' (no daemon on domain " + std::to_string(d.dds->domain()) +
                       " published it)");
   return d.jobs.at(job_id);
@@ -343,8 +346,9 @@ std::vector<FetchedFile> Client::fetch(const std::string& job_id, const fs::path
   while (!d.complete() && d.fetch_error.empty()) {
     if (!d.fetch_answered) {
       lock.unlock();
-      d.fetch_writer->write(&f);
+      const bool sent = d.fetch_writer->write(&f);
       lock.lock();
+      if (!sent) throw ClientError("cannot send the fetch request for job " + job_id + " (DDS write failed)");
     }
     const auto wake = std::min(end, Clock::now() + std::chrono::seconds(2));
     d.cv.wait_until(lock, wake, [&] { return d.complete() || !d.fetch_error.empty(); });

@@ -174,7 +174,7 @@ void Daemon::recover() {
       continue;
     }
     j.state = idl::JobState::QUEUED;
-    j.message = "resumed after a daemon restart (re-run from the stored request)";
+    j.message = "resumed after a daemon restart (after its last stage checkpoint)";
     store_->update_state(j);
     publish(j);
     enqueue(j.job_id);

@@ -1,0 +1,478 @@
+// Service benchmark (issue 6): status latency (daemon stamp -> client watch callback), artifact fetch time over
+// SHM and over UDP loopback, jobs per minute for small jobs, and the daemon's resident memory.
+// Usage: build/bin/bench_service [--repeat N] [--workers K] [--jobs N] [--latency-jobs N] [--plate-mm L]
+//                                [--domain D] [--keep]
+// It starts tandemd itself (from its own folder) on a temporary data dir and a DDS domain of its own, and always
+// kills it at the end: by the destructor, by a signal handler, and by PR_SET_PDEATHSIG if this process dies hard.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <exception>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "bench_common.h"
+#include "tandem/client/client.h"
+#include "tandem/fixture/export.h"
+#include "tandem/planner/examples.h"
+
+namespace fs = std::filesystem;
+using tandem::client::Client;
+using tandem::client::JobInfo;
+using SteadyClock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+namespace {
+
+/// The daemon child, visible to the signal handler so Ctrl-C of the benchmark never leaves a tandemd behind.
+std::atomic<pid_t> g_child{-1};
+
+extern "C" void on_stop_signal(int sig) {
+  const pid_t pid = g_child.load();
+  if (pid > 0) ::kill(pid, SIGKILL);  // async-signal-safe, unlike everything a destructor would do
+  _exit(128 + sig);
+}
+
+std::uint64_t wall_ns() {
+  return static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+}
+
+double seconds_since(SteadyClock::time_point t0) {
+  return std::chrono::duration<double>(SteadyClock::now() - t0).count();
+}
+
+/// One tandemd child process: stdout and stderr go to `log`; SIGKILLed at destruction if still running.
+class DaemonProcess {
+ public:
+  DaemonProcess(const fs::path& bin, const std::vector<std::string>& args, const fs::path& log) {
+    // Everything the child needs is built before fork: the client's DDS threads may exist already, so the child may
+    // only call async-signal-safe functions until exec.
+    std::vector<std::string> all{bin.string()};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const std::string log_file = log.string();
+    const pid_t parent = getpid();
+    pid_ = fork();
+    if (pid_ < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+    if (pid_ == 0) {
+      prctl(PR_SET_PDEATHSIG, SIGKILL);  // the benchmark dying (even by SIGKILL) takes the daemon with it
+      if (getppid() != parent) _exit(127);  // it died before prctl took effect
+      const int fd = open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+      if (fd >= 0) {
+        dup2(fd, STDOUT_FILENO);
+        dup2(fd, STDERR_FILENO);
+      }
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+    g_child = pid_;
+  }
+  ~DaemonProcess() { kill9(); }
+  DaemonProcess(const DaemonProcess&) = delete;
+  DaemonProcess& operator=(const DaemonProcess&) = delete;
+
+  pid_t pid() const { return pid_; }
+  /// Throws when the daemon has exited (e.g. a bad option), so a dead daemon reads as such, not as a DDS timeout.
+  void require_running(const fs::path& log) {
+    int status = 0;
+    if (pid_ > 0 && waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      g_child = -1;
+      std::ifstream in(log);
+      std::stringstream s;
+      s << in.rdbuf();
+      throw std::runtime_error("tandemd exited early (status " + std::to_string(status) + "); its log:\n" + s.str());
+    }
+  }
+  void kill9() {
+    if (pid_ <= 0) return;
+    ::kill(pid_, SIGKILL);
+    waitpid(pid_, nullptr, 0);
+    pid_ = -1;
+    g_child = -1;
+  }
+  /// SIGTERM (the daemon's drain path), then its exit code; -1 and SIGKILL if it takes over 30 s.
+  int terminate() {
+    if (pid_ <= 0) return -1;
+    ::kill(pid_, SIGTERM);
+    const auto end = SteadyClock::now() + 30s;
+    while (SteadyClock::now() < end) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        g_child = -1;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      }
+      std::this_thread::sleep_for(50ms);
+    }
+    kill9();
+    return -1;
+  }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+/// VmRSS, its parts and VmHWM of a process in MiB (the kernel reports kB = KiB). The parts tell heap growth (anon)
+/// from mapped libraries (file) and the Fast DDS shared-memory segments the process touched (shmem).
+struct Memory {
+  double rss_mib = 0, anon_mib = 0, file_mib = 0, shmem_mib = 0, hwm_mib = 0;
+  std::string text() const {
+    char b[160];
+    std::snprintf(b, sizeof b, "%.1f MiB (anon %.1f, file %.1f, shmem %.1f)", rss_mib, anon_mib, file_mib, shmem_mib);
+    return b;
+  }
+};
+
+Memory memory_of(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  if (!in) throw std::runtime_error("/proc/" + std::to_string(pid) + "/status: cannot read (daemon gone?)");
+  Memory m;
+  std::string line;
+  while (std::getline(in, line)) {
+    double kb = 0;
+    if (std::sscanf(line.c_str(), "VmRSS: %lf kB", &kb) == 1) m.rss_mib = kb / 1024.0;
+    if (std::sscanf(line.c_str(), "VmHWM: %lf kB", &kb) == 1) m.hwm_mib = kb / 1024.0;
+    if (std::sscanf(line.c_str(), "RssAnon: %lf kB", &kb) == 1) m.anon_mib = kb / 1024.0;
+    if (std::sscanf(line.c_str(), "RssFile: %lf kB", &kb) == 1) m.file_mib = kb / 1024.0;
+    if (std::sscanf(line.c_str(), "RssShmem: %lf kB", &kb) == 1) m.shmem_mib = kb / 1024.0;
+  }
+  return m;
+}
+
+/// Nearest-rank percentile (p in (0, 1]) of a non-empty sample.
+double percentile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  const auto rank = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size())));
+  return v[std::min(v.size(), std::max<std::size_t>(rank, 1)) - 1];
+}
+
+/// Two square plates of side `side_mm`, 5 mm thick, one on the other, as binary STL (millimetres). The precedence
+/// stage writes one contact point per mm² of the top plate's face that touches the base (README "precedence.json"),
+/// so `side_mm` sets the size of precedence.json: the largest artifact any implemented stage produces.
+void write_plates(const fs::path& dir, double side_mm) {
+  using tandem::planner::Box;
+  const double s = side_mm / 1000.0, t = 0.005;
+  fs::create_directories(dir);
+  const auto base = tandem::planner::rectilinear_solid({Box{{0, 0, 0}, {s, s, t}}});
+  const auto top = tandem::planner::rectilinear_solid({Box{{0, 0, t}, {s, s, 2 * t}}});
+  tandem::fixture::export_mesh(base, dir / "base.stl", tandem::fixture::MeshFormat::StlBinary);
+  tandem::fixture::export_mesh(top, dir / "top.stl", tandem::fixture::MeshFormat::StlBinary);
+  std::ofstream(dir / "assembly.json") << R"({ "unit": "mm", "base_part": "base" })" << "\n";
+}
+
+/// Submits a request and returns its job id; a refusal is an error (the benchmark's inputs are all valid).
+std::string submit(Client& c, const tandem::idl::JobRequest& request) {
+  const JobInfo j = c.submit(request);
+  if (j.state == tandem::idl::JobState::FAILED)
+    throw std::runtime_error("job refused: " + j.error);
+  return j.job_id;
+}
+
+JobInfo wait_done(Client& c, const std::string& job) {
+  const JobInfo j = c.watch(job, nullptr, 300s);
+  if (j.state != tandem::idl::JobState::SUCCEEDED)
+    throw std::runtime_error("job " + job + " ended " + j.state_word() + ": " + j.error);
+  return j;
+}
+
+/// Status latency samples: every live sample the watch callback gets, and the stage / state changes among them.
+struct Latency {
+  std::vector<double> all_ms, change_ms;
+};
+
+/// Submits `n` jobs one after another and watches each; the latency of a sample is the callback's wall clock minus
+/// the daemon's stamp_ns (one machine, one clock). The first callback of a watch is skipped: it is the retained
+/// current status, received before watch was called, so its age is not a delivery latency.
+Latency measure_latency(Client& c, const tandem::client::SubmitOptions& options, const fs::path& assembly, int n) {
+  Latency l;
+  for (int i = 0; i < n; ++i) {
+    const std::string job = submit(c, tandem::client::make_request(assembly, options, c.client_id()));
+    bool first = true;
+    std::string last_key;
+    const JobInfo done = c.watch(
+        job,
+        [&](const JobInfo& s) {
+          const double ms = (static_cast<double>(wall_ns()) - static_cast<double>(s.stamp_ns)) / 1e6;
+          const std::string key = s.state_word() + "/" + s.stage;
+          if (!first) {
+            l.all_ms.push_back(ms);
+            if (key != last_key) l.change_ms.push_back(ms);
+          }
+          first = false;
+          last_key = key;
+        },
+        300s);
+    if (done.state != tandem::idl::JobState::SUCCEEDED)
+      throw std::runtime_error("latency job " + job + " ended " + done.state_word() + ": " + done.error);
+  }
+  return l;
+}
+
+/// Fetch timings of one job, `repeat` fresh client connections with two fetches each.
+struct FetchTimes {
+  std::vector<double> first_s;  ///< a connection's first fetch: its artifact endpoints are created and matched in it
+  std::vector<double> warm_s;   ///< its second fetch: endpoints already matched, the transfer itself
+  int failed = 0;               ///< fetches that did not complete within kFetchTimeout
+  std::string failure;          ///< the first failure's message
+  std::vector<tandem::client::FetchedFile> files;
+};
+
+/// 10x the 1 s target: a fetch that has not finished by then has stalled, and counting it beats waiting the
+/// library's default 60 s for each.
+constexpr auto kFetchTimeout = 10s;
+
+/// A fresh Client per pair of fetches, and not one Client for all: a Client stops fetching after its 10th fetch
+/// (the fetch writer's default max_instances of 10 with a new fetch_id key per fetch, see the report), and the
+/// `tandem fetch` command line is one connection per fetch anyway.
+FetchTimes measure_fetch(const Client::Settings& settings, const std::string& job, const fs::path& out, int repeat) {
+  FetchTimes t;
+  for (int k = 0; k < repeat; ++k) {
+    Client c(settings);
+    c.list(200ms);  // discovered the daemon: what is timed below is the fetch, not the participant discovery
+    for (auto* times : {&t.first_s, &t.warm_s}) {
+      const auto t0 = SteadyClock::now();
+      try {
+        t.files = c.fetch(job, out, kFetchTimeout);
+        times->push_back(seconds_since(t0));
+      } catch (const tandem::client::ClientError& e) {
+        if (!t.failed++) t.failure = e.what();
+        std::fprintf(stderr, "bench_service: connection %d: %s\n", k + 1, e.what());
+      }
+    }
+  }
+  if (t.warm_s.empty() || t.first_s.empty())
+    throw std::runtime_error("no fetch of job " + job + " completed: " + t.failure);
+  return t;
+}
+
+/// Waits until a fresh client connection sees the daemon (its request reader, created last, is matched).
+double wait_daemon(Client& c, DaemonProcess& d, const fs::path& log, SteadyClock::time_point started) {
+  c.list(200ms);  // throws "no tandemd found" after the discovery timeout
+  d.require_running(log);
+  return seconds_since(started);
+}
+
+int arg_int(int argc, char** argv, const char* name, int fallback) {
+  for (int i = 1; i + 1 < argc; ++i)
+    if (!std::strcmp(argv[i], name)) return std::atoi(argv[i + 1]);
+  return fallback;
+}
+
+bool has_flag(int argc, char** argv, const char* name) {
+  for (int i = 1; i < argc; ++i)
+    if (!std::strcmp(argv[i], name)) return true;
+  return false;
+}
+
+const char* verdict(bool ok) { return ok ? "yes" : "**no**"; }
+
+int run(int argc, char** argv) {
+  const auto [repeat, workers] = tandem::bench::parse_args(argc, argv, {10, 2});
+  const int jobs = std::max(1, arg_int(argc, argv, "--jobs", 60));
+  const int latency_jobs = std::max(1, arg_int(argc, argv, "--latency-jobs", 20));
+  const int plate_mm = arg_int(argc, argv, "--plate-mm", 292);
+  // Away from the tests' 20..219 (test_service.cpp) so a benchmark beside a ctest run never sees its daemons.
+  const int domain = arg_int(argc, argv, "--domain", 220 + static_cast<int>(getpid() % 12));
+  const bool keep = has_flag(argc, argv, "--keep");
+
+  const fs::path self(argv[0]);
+  const fs::path bin_dir = self.has_parent_path() ? self.parent_path() : fs::read_symlink("/proc/self/exe").parent_path();
+  const fs::path tandemd = bin_dir / "tandemd";
+  if (!fs::exists(tandemd)) throw std::runtime_error(tandemd.string() + ": not found (build the tandemd target)");
+
+  char tmpl[] = "/tmp/bench_service.XXXXXX";
+  if (!mkdtemp(tmpl)) throw std::runtime_error(std::string("mkdtemp: ") + std::strerror(errno));
+  const fs::path tmp(tmpl), data = tmp / "data", log = tmp / "tandemd.log";
+  struct Cleanup {
+    fs::path dir;
+    bool keep;
+    ~Cleanup() {
+      // On an error the folder (with tandemd.log) is the evidence: keep it.
+      if (keep || std::uncaught_exceptions() > 0) std::fprintf(stderr, "bench_service: kept %s\n", dir.c_str());
+      else fs::remove_all(dir);
+    }
+  } cleanup{tmp, keep};
+
+  tandem::fixture::write_example(tandem::planner::make_example("peg"), tmp / "peg");
+  tandem::fixture::write_example(tandem::planner::make_example("stool"), tmp / "stool");
+  write_plates(tmp / "plates", plate_mm);
+
+  const std::vector<std::string> common{"--data-dir", data.string(), "--domain", std::to_string(domain), "--workers",
+                                        std::to_string(workers)};
+  std::fprintf(stderr, "bench_service: tandemd %s, domain %d, data %s\n", tandemd.c_str(), domain, data.c_str());
+
+  // ---- Daemon 1: the default profile (SHM for data, UDP loopback for discovery). ----
+  auto started = SteadyClock::now();
+  auto daemon = std::make_unique<DaemonProcess>(tandemd, common, log);
+  Client::Settings shm_settings;
+  shm_settings.domain = domain;
+  auto client = std::make_unique<Client>(shm_settings);
+  const double startup_s = wait_daemon(*client, *daemon, log, started);
+  std::this_thread::sleep_for(2s);  // let start-up allocations (DDS pools, SQLite cache) settle before reading RSS
+  const Memory mem_start = memory_of(daemon->pid());
+
+  // Status latency on jobs with several stage changes and progress samples: the stool through precedence.
+  tandem::client::SubmitOptions stool_options;
+  stool_options.stages = "precedence";
+  const Latency lat = measure_latency(*client, stool_options, tmp / "stool", latency_jobs);
+  std::this_thread::sleep_for(2s);
+  const Memory mem_latency = memory_of(daemon->pid());
+
+  // Jobs per minute: small load-only jobs (the peg), all submitted back to back, then one at a time.
+  tandem::client::SubmitOptions peg_options;
+  peg_options.stages = "load";
+  std::vector<tandem::idl::JobRequest> requests;
+  for (int i = 0; i < jobs; ++i) requests.push_back(tandem::client::make_request(tmp / "peg", peg_options, client->client_id()));
+  auto t0 = SteadyClock::now();
+  std::vector<std::string> ids;
+  for (const auto& r : requests) ids.push_back(submit(*client, r));
+  for (const auto& id : ids) wait_done(*client, id);
+  const double batch_s = seconds_since(t0);
+  const int serial_jobs = std::max(1, jobs / 3);
+  t0 = SteadyClock::now();
+  for (int i = 0; i < serial_jobs; ++i)
+    wait_done(*client, submit(*client, tandem::client::make_request(tmp / "peg", peg_options, client->client_id())));
+  const double serial_s = seconds_since(t0);
+  std::this_thread::sleep_for(2s);  // idle again: no job running, workers parked
+  const Memory mem_jobs = memory_of(daemon->pid());
+
+  // The large artifact: the plates through precedence.
+  tandem::client::SubmitOptions plate_options;
+  plate_options.stages = "precedence";
+  t0 = SteadyClock::now();
+  const std::string big = submit(*client, tandem::client::make_request(tmp / "plates", plate_options, client->client_id()));
+  wait_done(*client, big);
+  const double big_job_s = seconds_since(t0);
+  const FetchTimes shm = measure_fetch(shm_settings, big, tmp / "fetched-shm", repeat);
+  std::this_thread::sleep_for(2s);
+  const Memory mem_fetch = memory_of(daemon->pid());
+  client.reset();  // its participant goes before the daemon's, so the daemon drains without a live peer
+  const int term_code = daemon->terminate();
+  daemon.reset();
+
+  // ---- Daemon 2: same data dir (the finished job is fetched from the store), UDP loopback only on both sides. ----
+  std::vector<std::string> udp_args = common;
+  udp_args.insert(udp_args.end(), {"--participant-profile", "tandem_participant_udp"});
+  started = SteadyClock::now();
+  daemon = std::make_unique<DaemonProcess>(tandemd, udp_args, log);
+  Client::Settings udp_settings = shm_settings;
+  udp_settings.participant_profile = "tandem_participant_udp";
+  client = std::make_unique<Client>(udp_settings);
+  const double udp_startup_s = wait_daemon(*client, *daemon, log, started);
+  const FetchTimes udp = measure_fetch(udp_settings, big, tmp / "fetched-udp", repeat);
+  client.reset();
+  daemon->kill9();
+  daemon.reset();
+
+  // ---- Report. ----
+  std::uint64_t total_bytes = 0;
+  std::string largest;
+  std::uint64_t largest_size = 0;
+  std::string listing;
+  for (const auto& f : shm.files) {
+    total_bytes += f.size;
+    listing += (listing.empty() ? "" : ", ") + f.file_name + " " + std::to_string(f.size) + " B";
+    if (f.size > largest_size) largest_size = f.size, largest = f.file_name;
+  }
+  const double mib = 1024.0 * 1024.0;
+  if (largest_size < 8u * 1024 * 1024)
+    std::fprintf(stderr, "bench_service: warning: the largest artifact is %.2f MiB, under 8 MiB (raise --plate-mm)\n",
+                 static_cast<double>(largest_size) / mib);
+  std::string cmd;
+  for (int i = 0; i < argc; ++i) cmd += (i ? " " : "") + std::string(argv[i]);
+
+  // The machine is shared (2 cores here): the load average says how much of the timing is other people's work.
+  std::string load = "?";
+  std::getline(std::ifstream("/proc/loadavg"), load);
+  std::printf("command: %s\n\n", cmd.c_str());
+  std::printf("tandemd --workers %zu, DDS domain %d, %u hardware threads, load average at the end %s; daemon up and discovered in %.2f s (SHM "
+              "profile) / %.2f s (UDP profile); SIGTERM exit code %d\n\n",
+              workers, domain, std::thread::hardware_concurrency(), load.c_str(), startup_s, udp_startup_s, term_code);
+  std::printf("| measurement | value | target | met |\n|---|---|---|---|\n");
+  const double p50c = percentile(lat.change_ms, 0.5), p99c = percentile(lat.change_ms, 0.99);
+  std::printf("| status latency, stage/state changes (n=%zu, %d stool jobs): p50 | %.2f ms | | |\n", lat.change_ms.size(),
+              latency_jobs, p50c);
+  std::printf("| status latency, stage/state changes: p99 | %.2f ms | < 50 ms | %s |\n", p99c, verdict(p99c < 50));
+  const double p50a = percentile(lat.all_ms, 0.5), p99a = percentile(lat.all_ms, 0.99);
+  std::printf("| status latency, every live sample (n=%zu): p50 / p99 / max | %.2f / %.2f / %.2f ms | p99 < 50 ms | %s |\n",
+              lat.all_ms.size(), p50a, p99a, percentile(lat.all_ms, 1.0), verdict(p99a < 50));
+  for (const auto* f : {&shm, &udp}) {
+    const char* how = f == &shm ? "SHM" : "UDP loopback";
+    const double med = tandem::bench::median(f->warm_s), worst = percentile(f->warm_s, 1.0);
+    std::printf("| fetch %.2f MiB (%s %.2f MiB + %zu small files) over %s, matched client: median / max of %zu | "
+                "%.0f / %.0f ms | < 1 s | %s |\n",
+                static_cast<double>(total_bytes) / mib, largest.c_str(), static_cast<double>(largest_size) / mib,
+                f->files.size() - 1, how, f->warm_s.size(), med * 1e3, worst * 1e3, verdict(worst < 1.0));
+    std::printf("| the same, first fetch of a new client (artifact endpoints matched inside it): median / max of %zu | "
+                "%.0f / %.0f ms | < 1 s | %s |\n",
+                f->first_s.size(), tandem::bench::median(f->first_s) * 1e3, percentile(f->first_s, 1.0) * 1e3,
+                verdict(percentile(f->first_s, 1.0) < 1.0));
+    std::printf("| the same, fetches that stalled (not complete within %lld s) | %d of %d | 0 | %s |\n",
+                static_cast<long long>(kFetchTimeout.count()), f->failed, 2 * repeat, verdict(f->failed == 0));
+  }
+  std::printf("| jobs per minute, %d peg `--stages load` jobs submitted back to back | %.0f | | |\n", jobs,
+              jobs * 60.0 / batch_s);
+  std::printf("| jobs per minute, %d peg `--stages load` jobs one at a time (submit, watch to the end) | %.0f | | |\n",
+              serial_jobs, serial_jobs * 60.0 / serial_s);
+  // The target is in MB (10^6 bytes); VmRSS is in KiB.
+  auto rss_row = [&](const std::string& when, const Memory& m, bool target) {
+    std::printf("| daemon VmRSS idle %s | %s | %s | %s |\n", when.c_str(), m.text().c_str(), target ? "< 100 MB" : "",
+                target ? verdict(m.rss_mib * mib < 100e6) : "");
+  };
+  rss_row("after start-up", mem_start, true);
+  rss_row("after the " + std::to_string(latency_jobs) + " stool precedence jobs", mem_latency, true);
+  rss_row("after those and the " + std::to_string(jobs + serial_jobs) + " peg load jobs", mem_jobs, true);
+  rss_row("after the plates job and " + std::to_string(2 * repeat) + " fetches", mem_fetch, false);
+  std::printf("| daemon VmHWM (peak RSS) over the SHM run | %.1f MiB | | |\n", mem_fetch.hwm_mib);
+  std::printf("\nWhat was fetched: job %s (%d x %d x 5 mm plates on each other, `--stages precedence`, %.1f s): %s; "
+              "%.2f MiB in all. No implemented stage writes an STL yet (fixture STLs come with the fixture stage), so "
+              "precedence.json, sized by its contact points, stands in for the 8 MB STL: the fetch path (1 MiB chunks, "
+              "SHA-256 on both sides, files written) does not look at the content.\n",
+              big.c_str(), plate_mm, plate_mm, big_job_s, listing.c_str(), static_cast<double>(total_bytes) / mib);
+  std::printf("Latency = client wall clock in the watch callback - the sample's stamp_ns (taken by the daemon just "
+              "before DataWriter::write); the first callback of each watch (the retained current status) is not "
+              "counted. Fetch times are Client::fetch end to end (request, chunks, reassembly, SHA-256, files "
+              "written); %d fresh clients of two fetches each per transport; the UDP run is a second tandemd on the same data dir with --participant-profile "
+              "tandem_participant_udp and UDP-only clients.\n",
+              repeat);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaction(sig, &sa, nullptr);
+  if (has_flag(argc, argv, "--help")) {
+    std::printf("usage: %s [--repeat N] [--workers K] [--jobs N] [--latency-jobs N] [--plate-mm L] [--domain D] "
+                "[--keep]\n",
+                argv[0]);
+    return 0;
+  }
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    // The daemon was SIGKILLed by its destructor during unwinding; nothing is left running.
+    std::fprintf(stderr, "bench_service: error: %s\n", e.what());
+    return 1;
+  }
+}
