@@ -353,6 +353,26 @@ int run(int argc, char** argv) {
   std::this_thread::sleep_for(2s);  // idle again: no job running, workers parked
   const Memory mem_jobs = memory_of(daemon->pid());
 
+  // Cancel latency: from the cancel request to the CANCELLED status, in the middle of the longest stage.
+  std::vector<double> cancel_ms;
+  int cancel_missed = 0;
+  for (int k = 0; k < 5; ++k) {
+    const std::string id = submit(*client, tandem::client::make_request(tmp / "stool", stool_options, client->client_id()));
+    JobInfo j = client->status(id);
+    const auto give_up = SteadyClock::now() + 60s;
+    while (!j.terminal() && !(j.state == tandem::idl::JobState::RUNNING && j.stage == "precedence") &&
+           SteadyClock::now() < give_up) {
+      std::this_thread::sleep_for(5ms);
+      j = client->status(id);
+    }
+    const auto c0 = SteadyClock::now();
+    const JobInfo after = client->cancel(id);
+    if (after.state == tandem::idl::JobState::CANCELLED)
+      cancel_ms.push_back(seconds_since(c0) * 1e3);
+    else
+      ++cancel_missed;  // it finished before the cancel arrived
+  }
+
   // The large artifact: the plates through precedence.
   tandem::client::SubmitOptions plate_options;
   plate_options.stages = "precedence";
@@ -427,6 +447,11 @@ int run(int argc, char** argv) {
     std::printf("| the same, fetches that stalled (not complete within %lld s) | %d of %d | 0 | %s |\n",
                 static_cast<long long>(kFetchTimeout.count()), f->failed, 2 * repeat, verdict(f->failed == 0));
   }
+  if (!cancel_ms.empty())
+    std::printf("| cancel during precedence → CANCELLED status (n=%zu, %d finished first): median / max | %.1f / %.1f ms "
+                "| ≤ 1 s | %s |\n",
+                cancel_ms.size(), cancel_missed, tandem::bench::median(cancel_ms), percentile(cancel_ms, 1.0),
+                verdict(percentile(cancel_ms, 1.0) <= 1000.0));
   std::printf("| jobs per minute, %d peg `--stages load` jobs submitted back to back | %.0f | | |\n", jobs,
               jobs * 60.0 / batch_s);
   std::printf("| jobs per minute, %d peg `--stages load` jobs one at a time (submit, watch to the end) | %.0f | | |\n",
