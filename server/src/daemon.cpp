@@ -4,6 +4,8 @@
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
+#include <malloc.h>
+
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -480,6 +482,8 @@ void Daemon::run_job(const std::string& id) {
   publish_result(rec, artifacts);
   publish(rec);
   log(id + " " + idl::state_word(rec.state) + (rec.error.empty() ? "" : ": " + rec.error));
+  // Hand the job's freed working memory back to the system: the daemon idles between jobs.
+  malloc_trim(0);
 }
 
 void Daemon::fetch_loop() {

@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 
 #include <csignal>
+#include <malloc.h>
 #include <cstdio>
 #include <pthread.h>
 
@@ -31,6 +32,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-request-bytes", opt.limits.max_request_bytes, "Refuse requests with more mesh bytes in all")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+
+  // A long-lived daemon: glibc gives every planning thread its own malloc arena, and each keeps the pages of the
+  // largest job it ran. Two arenas bound that retention (measured with bench_service).
+  mallopt(M_ARENA_MAX, 2);
 
   // Block the stop signals before any thread exists, so only sigwait below ever sees them.
   sigset_t stop_signals;
