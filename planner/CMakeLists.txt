@@ -19,6 +19,12 @@ add_library(tandem_planner
   src/ik.cpp
   src/gripper.cpp
   src/workcell.cpp
+  src/grasps/bodies.cpp
+  src/grasps/candidates.cpp
+  src/grasps/checker.cpp
+  src/grasps/pairs.cpp
+  src/grasps/planner.cpp
+  src/grasps/output.cpp
 )
 add_library(tandem::planner ALIAS tandem_planner)
 target_include_directories(tandem_planner PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

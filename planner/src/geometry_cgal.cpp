@@ -101,6 +101,29 @@ void SolidQuery::segment_crossings(const Eigen::Vector3d& a, const Eigen::Vector
   std::sort(out.begin(), out.end());
 }
 
+bool SolidQuery::near_surface(const Eigen::Vector3d& p, double radius) const {
+  return impl_->tree.do_intersect(K::Sphere_3(Point(p.x(), p.y(), p.z()), radius * radius));
+}
+
+void SolidQuery::segment_face_hits(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                   std::vector<std::pair<double, int>>& out) const {
+  out.clear();
+  const K::Segment_3 segment(Point(a.x(), a.y(), a.z()), Point(b.x(), b.y(), b.z()));
+  const Eigen::Vector3d ab = b - a;
+  const double inv = 1.0 / ab.squaredNorm();
+  using Hit = Tree::Intersection_and_primitive_id<K::Segment_3>::Type;
+  std::vector<Hit> hits;
+  impl_->tree.all_intersections(segment, std::back_inserter(hits));
+  for (const Hit& h : hits) {
+    if (const Point* q = boost::get<Point>(&h.first)) {
+      const double u = ((q->x() - a.x()) * ab.x() + (q->y() - a.y()) * ab.y() + (q->z() - a.z()) * ab.z()) * inv;
+      // Surface_mesh numbers faces in insertion order, which is the TriMesh's face order (to_surface).
+      out.emplace_back(std::clamp(u, 0.0, 1.0), static_cast<int>(h.second.idx()));
+    }
+  }
+  std::sort(out.begin(), out.end());
+}
+
 Eigen::Vector3d SolidQuery::closest_point(const Eigen::Vector3d& p) const {
   const Point q = impl_->tree.closest_point(Point(p.x(), p.y(), p.z()));
   return {q.x(), q.y(), q.z()};

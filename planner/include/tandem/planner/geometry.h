@@ -24,6 +24,13 @@ class SolidQuery {
   /// the segment lying in a triangle's plane contributes both of its ends to `out` and itself to `on_surface`.
   void segment_crossings(const Eigen::Vector3d& a, const Eigen::Vector3d& b, std::vector<double>& out,
                          std::vector<std::pair<double, double>>& on_surface) const;
+  /// True when the surface passes within `radius` m of p (a sphere–tree overlap test: much cheaper than distance()).
+  bool near_surface(const Eigen::Vector3d& p, double radius) const;
+  /// Point crossings of the segment a + u·(b − a) with the surface as (u ∈ [0, 1], index of the crossed face in the
+  /// mesh given to the constructor), sorted by u; pieces lying in a face's plane are left out (their face normal is
+  /// perpendicular to the segment, which ray-casting callers reject anyway).
+  void segment_face_hits(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                         std::vector<std::pair<double, int>>& out) const;
   /// The point of the surface closest to p (metres).
   Eigen::Vector3d closest_point(const Eigen::Vector3d& p) const;
 
