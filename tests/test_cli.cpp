@@ -93,6 +93,13 @@ TEST(Cli, BadOptionsAreRefusedByName) {
   EXPECT_THAT(r.output, HasSubstr("unknown example 'chair'"));
 }
 
+TEST(Cli, UsageErrorsExitTwo) {
+  for (const char* cmd : {"plan", "plan /tmp --no-such-flag", "frobnicate", "example peg"}) {
+    const CliRun r = tandem_cli(cmd);
+    EXPECT_EQ(r.code, 2) << cmd << ": " << r.output;
+  }
+}
+
 TEST(Cli, EveryCommandPrintsHelp) {
   for (const char* cmd : {"--help", "plan --help", "example --help"}) {
     const CliRun r = tandem_cli(cmd);

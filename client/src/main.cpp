@@ -74,7 +74,12 @@ int main(int argc, char** argv) {
 
   tandem::client::DaemonCommands daemon_commands(app);
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help exits 0; every usage error exits 2, the code the command-line contract promises (not CLI11's own).
+    return app.exit(e) == 0 ? 0 : 2;
+  }
   if (daemon_commands.parsed()) return daemon_commands.run();
   try {
     if (plan->parsed()) return run_plan_command(dir, out, unit, workcell, seed, stages, workers, max_parts, max_triangles);

@@ -31,7 +31,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-request-bytes", opt.limits.max_request_bytes, "Refuse requests with more mesh bytes in all")
       ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help exits 0; every usage error exits 2, the code the command-line contract promises (not CLI11's own).
+    return app.exit(e) == 0 ? 0 : 2;
+  }
 
   // A long-lived daemon: glibc gives every planning thread its own malloc arena, and each keeps the pages of the
   // largest job it ran. Two arenas bound that retention (measured with bench_service).
