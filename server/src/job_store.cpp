@@ -187,13 +187,24 @@ std::vector<JobRecord> JobStore::all() {
   return out;
 }
 
-std::vector<StoredPart> JobStore::parts(const std::string& job_id) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  Stmt s(db_, "SELECT name, format, data FROM parts WHERE job_id = ?1 ORDER BY name");
+namespace {
+/// Every row of a query on one job (its ?1), each turned into a T by `row`.
+template <class T, class Row>
+std::vector<T> job_rows(sqlite3* db, std::mutex& mutex, const char* sql, const std::string& job_id, Row row) {
+  std::lock_guard<std::mutex> lock(mutex);
+  Stmt s(db, sql);
   s.text(1, job_id);
-  std::vector<StoredPart> out;
-  while (s.step()) out.push_back({s.col_text(0), s.col_text(1), s.col_blob(2)});
+  std::vector<T> out;
+  while (s.step()) out.push_back(row(s));
   return out;
+}
+}  // namespace
+
+std::vector<StoredPart> JobStore::parts(const std::string& job_id) {
+  return job_rows<StoredPart>(db_, mutex_, "SELECT name, format, data FROM parts WHERE job_id = ?1 ORDER BY name",
+                              job_id, [](const Stmt& s) {
+                                return StoredPart{s.col_text(0), s.col_text(1), s.col_blob(2)};
+                              });
 }
 
 void JobStore::write_state(const JobRecord& j) {
@@ -260,22 +271,18 @@ void JobStore::save_stage(const std::string& job_id, const std::string& stage, d
 }
 
 std::vector<StageCheckpointRecord> JobStore::stage_checkpoints(const std::string& job_id) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  Stmt s(db_, "SELECT stage, seconds, output FROM stage_results WHERE job_id = ?1 AND output IS NOT NULL "
-              "ORDER BY stage");
-  s.text(1, job_id);
-  std::vector<StageCheckpointRecord> out;
-  while (s.step()) out.push_back({s.col_text(0), s.col_real(1), s.col_text(2)});
-  return out;
+  return job_rows<StageCheckpointRecord>(
+      db_, mutex_,
+      "SELECT stage, seconds, output FROM stage_results WHERE job_id = ?1 AND output IS NOT NULL ORDER BY stage",
+      job_id, [](const Stmt& s) { return StageCheckpointRecord{s.col_text(0), s.col_real(1), s.col_text(2)}; });
 }
 
 std::vector<ArtifactRecord> JobStore::artifacts(const std::string& job_id) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  Stmt s(db_, "SELECT file_name, size, sha256 FROM artifacts WHERE job_id = ?1 ORDER BY file_name");
-  s.text(1, job_id);
-  std::vector<ArtifactRecord> out;
-  while (s.step()) out.push_back({s.col_text(0), static_cast<std::uint64_t>(s.col_int(1)), s.col_text(2)});
-  return out;
+  return job_rows<ArtifactRecord>(
+      db_, mutex_, "SELECT file_name, size, sha256 FROM artifacts WHERE job_id = ?1 ORDER BY file_name", job_id,
+      [](const Stmt& s) {
+        return ArtifactRecord{s.col_text(0), static_cast<std::uint64_t>(s.col_int(1)), s.col_text(2)};
+      });
 }
 
 }  // namespace tandem::server
