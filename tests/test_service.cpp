@@ -113,6 +113,13 @@ void expect_daemon_matches_plan(const fs::path& assembly, const std::string& see
   EXPECT_EQ(read_json(dir / "fetched" / "report.json")["status"], "succeeded");
 }
 
+/// Submits the stool example in `dir/stool` with `seed` through `client`; returns the job id.
+std::string submit_stool(Client& client, const TempDir& dir, std::uint64_t seed) {
+  tandem::client::SubmitOptions o;
+  o.seed = seed;
+  return client.submit(tandem::client::make_request(dir / "stool", o, client.client_id())).job_id;
+}
+
 }  // namespace
 
 TEST(Service, ExampleSubmittedMatchesInProcessPlan) {
@@ -292,9 +299,7 @@ TEST(Service, KillDuringPrecedenceThenRestartCompletesWithTheSameResult) {
   {
     Daemon d(dir / "data", test_domain());
     Client client(settings_for(d));
-    tandem::client::SubmitOptions o;
-    o.seed = 11;
-    job = client.submit(tandem::client::make_request(dir / "stool", o, client.client_id())).job_id;
+    job = submit_stool(client, dir, 11);
     const JobInfo running = wait_until(client, job, [](const JobInfo& j) {
       return j.terminal() || (j.state == JobState::RUNNING && j.stage == "precedence");
     });
@@ -358,9 +363,7 @@ TEST(Service, CrashAfterACompletedStageResumesFromItsCheckpoint) {
   {
     Daemon d(dir / "data", test_domain());
     Client client(settings_for(d));
-    tandem::client::SubmitOptions o;
-    o.seed = 5;
-    job = client.submit(tandem::client::make_request(dir / "stool", o, client.client_id())).job_id;
+    job = submit_stool(client, dir, 5);
     const JobInfo done = wait_until(client, job, [](const JobInfo& j) { return j.terminal(); });
     ASSERT_EQ(done.state, JobState::SUCCEEDED) << done.error;
     client.fetch(job, dir / "first");

@@ -7,6 +7,7 @@
 #include <malloc.h>
 
 #include <chrono>
+#include <optional>
 #include <cstdio>
 #include <fstream>
 #include <random>
@@ -350,18 +351,22 @@ void Daemon::handle_cancel(const idl::CancelRequest& c) {
   publish(*rec);
 }
 
+namespace {
+/// The next item of a work queue, or nothing once `stopping` is set (the waiting threads then exit).
+template <class T>
+std::optional<T> next_or_stop(std::mutex& mutex, std::condition_variable& cv, std::deque<T>& queue,
+                              const std::atomic<bool>& stopping) {
+  std::unique_lock<std::mutex> lock(mutex);
+  cv.wait(lock, [&] { return stopping || !queue.empty(); });
+  if (stopping) return std::nullopt;
+  T item = std::move(queue.front());
+  queue.pop_front();
+  return item;
+}
+}  // namespace
+
 void Daemon::worker_loop() {
-  for (;;) {
-    std::string id;
-    {
-      std::unique_lock<std::mutex> lock(queue_mutex_);
-      queue_cv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
-      if (stopping_) return;
-      id = queue_.front();
-      queue_.pop_front();
-    }
-    run_job(id);
-  }
+  while (auto id = next_or_stop(queue_mutex_, queue_cv_, queue_, stopping_)) run_job(*id);
 }
 
 void Daemon::heartbeat_loop() {
@@ -487,15 +492,8 @@ void Daemon::run_job(const std::string& id) {
 }
 
 void Daemon::fetch_loop() {
-  for (;;) {
-    idl::FetchRequest f;
-    {
-      std::unique_lock<std::mutex> lock(fetch_mutex_);
-      fetch_cv_.wait(lock, [&] { return stopping_ || !fetches_.empty(); });
-      if (stopping_) return;
-      f = fetches_.front();
-      fetches_.pop_front();
-    }
+  while (auto next = next_or_stop(fetch_mutex_, fetch_cv_, fetches_, stopping_)) {
+    const idl::FetchRequest& f = *next;
     try {
       handle_fetch(f);
     } catch (const std::exception& e) {
