@@ -163,18 +163,16 @@ bool JobStore::insert(const JobRecord& j, const std::vector<StoredPart>& parts) 
   return true;
 }
 
-std::optional<JobRecord> JobStore::get(const std::string& job_id) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  Stmt s(db_, (std::string("SELECT ") + kJobColumns + " FROM jobs WHERE job_id = ?1").c_str());
-  s.text(1, job_id);
-  if (!s.step()) return std::nullopt;
-  return read_job(s);
-}
+std::optional<JobRecord> JobStore::get(const std::string& job_id) { return one_job("job_id", job_id); }
 
 std::optional<JobRecord> JobStore::find_by_request(const std::string& request_id) {
+  return one_job("request_id", request_id);
+}
+
+std::optional<JobRecord> JobStore::one_job(const char* column, const std::string& value) {
   std::lock_guard<std::mutex> lock(mutex_);
-  Stmt s(db_, (std::string("SELECT ") + kJobColumns + " FROM jobs WHERE request_id = ?1").c_str());
-  s.text(1, request_id);
+  Stmt s(db_, (std::string("SELECT ") + kJobColumns + " FROM jobs WHERE " + column + " = ?1").c_str());
+  s.text(1, value);
   if (!s.step()) return std::nullopt;
   return read_job(s);
 }

@@ -79,6 +79,7 @@ class JobStore {
 
  private:
   void exec(const char* sql);
+  std::optional<JobRecord> one_job(const char* column, const std::string& value);  // column: a fixed name
   void write_state(const JobRecord& job);  // caller holds mutex_
   sqlite3* db_ = nullptr;
   std::mutex mutex_;
