@@ -94,3 +94,28 @@ TEST(Penetration, CrossingWithNoVertexInsideIsFound) {
 TEST(Penetration, ContainedBoxIsFound) {
   EXPECT_NEAR(depth(box(0, 0, 0, 0.1, 0.1, 0.1), box(0.04, 0.04, 0.04, 0.06, 0.06, 0.06)), 0.04, 1e-9);
 }
+
+// CGAL's hull order depends on heap addresses (its horizon is a map keyed by handles); the grasp stage's results
+// depend on the hull's vertex order and facet triangulation, so convex_hull must return the same mesh every call.
+TEST(ConvexHull, SameMeshEveryCallClosedAndOutward) {
+  std::vector<Eigen::Vector3d> pts;
+  constexpr int kSides = 32;
+  for (int i = 0; i < 2 * kSides; ++i) {
+    const double a = 2 * M_PI * (i % kSides) / kSides;
+    pts.emplace_back(0.03 * std::cos(a), 0.03 * std::sin(a), i < kSides ? 0.0 : 0.1);  // coplanar caps
+  }
+  pts.emplace_back(0.0, 0.0, 0.05);  // an interior point
+  const TriMesh first = convex_hull(pts);
+  for (int k = 0; k < 5; ++k) {
+    std::vector<char> noise(64 * (k + 1));  // shift the heap between calls
+    const TriMesh again = convex_hull(pts);
+    EXPECT_EQ(again.vertices, first.vertices) << "call " << k;
+    EXPECT_EQ(again.faces, first.faces) << "call " << k;
+  }
+  EXPECT_EQ(first.vertices.size(), 2u * kSides);
+  EXPECT_EQ(first.faces.size(), 4u * kSides - 4);  // 2 caps of kSides − 2 triangles, 2 per side
+  const Topology t = compute_topology(first);
+  EXPECT_TRUE(t.closed());
+  const double prism = 0.5 * kSides * 0.03 * 0.03 * std::sin(2 * M_PI / kSides) * 0.1;
+  EXPECT_NEAR(compute_stats(first).volume, prism, 1e-12);  // positive: faces point outward
+}

@@ -3,16 +3,16 @@
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Simple_cartesian.h>
 #include <CGAL/Side_of_triangle_mesh.h>
+#include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/convex_hull_3.h>
 
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <map>
 #include <vector>
 
 #include "tandem/planner/geometry.h"
@@ -42,7 +42,8 @@ Surface to_surface(const TriMesh& mesh) {
 }  // namespace
 
 struct SolidQuery::Impl {
-  explicit Impl(const TriMesh& mesh) : surface(to_surface(mesh)), tree(faces(surface).first, faces(surface).second, surface) {
+  explicit Impl(const TriMesh& mesh)
+      : surface(to_surface(mesh)), tree(faces(surface).first, faces(surface).second, surface) {
     tree.accelerate_distance_queries();
   }
   Surface surface;
@@ -129,28 +130,78 @@ Eigen::Vector3d SolidQuery::closest_point(const Eigen::Vector3d& p) const {
   return {q.x(), q.y(), q.z()};
 }
 
+// CGAL's quickhull keeps its horizon in a std::map keyed by vertex handles, so the order of the hull's vertices and
+// the triangulation of its coplanar facets depend on heap addresses. FCL's support search walks that order and its
+// edge graph, which made grasp pair results differ between processes. The hull is therefore rebuilt canonically:
+// vertices sorted by coordinates; each planar facet (CGAL triangles joined while exactly coplanar) fanned from its
+// lowest vertex that gives no degenerate triangle; faces sorted.
 TriMesh convex_hull(const std::vector<Eigen::Vector3d>& points) {
+  using Hull = CGAL::Surface_mesh<HullK::Point_3>;
   std::vector<HullK::Point_3> pts;
   pts.reserve(points.size());
   for (const auto& p : points) pts.emplace_back(p.x(), p.y(), p.z());
-  CGAL::Surface_mesh<HullK::Point_3> hull;
+  Hull hull;
   CGAL::convex_hull_3(pts.begin(), pts.end(), hull);
+
+  std::vector<Hull::Vertex_index> sorted(hull.vertices().begin(), hull.vertices().end());
+  std::sort(sorted.begin(), sorted.end(), [&](auto a, auto b) { return hull.point(a) < hull.point(b); });
   TriMesh out;
   std::vector<int> index(hull.number_of_vertices(), -1);
-  for (auto v : hull.vertices()) {
+  for (auto v : sorted) {
     index[v.idx()] = static_cast<int>(out.vertices.size());
     const auto& p = hull.point(v);
     out.vertices.emplace_back(p.x(), p.y(), p.z());
   }
-  for (auto f : hull.faces()) {
-    std::array<int, 3> tri{};
-    int k = 0;
-    for (auto v : vertices_around_face(hull.halfedge(f), hull)) {
-      if (k < 3) tri[k] = index[v.idx()];
-      ++k;
+
+  std::vector<char> done(hull.number_of_faces(), 0);
+  for (auto seed : hull.faces()) {
+    if (done[seed.idx()]) continue;
+    const auto h0 = hull.halfedge(seed);
+    const auto &a = hull.point(hull.source(h0)), &b = hull.point(hull.target(h0)),
+               &c = hull.point(hull.target(hull.next(h0)));
+    // The planar facet: faces reachable across edges whose far vertex is exactly on the seed's plane.
+    std::vector<Hull::Face_index> facet{seed}, stack{seed};
+    done[seed.idx()] = 1;
+    while (!stack.empty()) {
+      const auto f = stack.back();
+      stack.pop_back();
+      for (auto h : halfedges_around_face(hull.halfedge(f), hull)) {
+        const auto g = hull.face(hull.opposite(h));
+        if (done[g.idx()]) continue;
+        const auto far = hull.target(hull.next(hull.opposite(h)));
+        if (!CGAL::coplanar(a, b, c, hull.point(far))) continue;
+        done[g.idx()] = 1;
+        facet.push_back(g);
+        stack.push_back(g);
+      }
     }
-    if (k == 3) out.faces.push_back(tri);
+    // Its boundary loop, counter-clockwise seen from outside.
+    std::vector<char> in(hull.number_of_faces(), 0);
+    for (auto f : facet) in[f.idx()] = 1;
+    std::map<int, int> next;  // boundary edge source → target, canonical indices
+    for (auto f : facet)
+      for (auto h : halfedges_around_face(hull.halfedge(f), hull))
+        if (!in[hull.face(hull.opposite(h)).idx()]) next[index[hull.source(h).idx()]] = index[hull.target(h).idx()];
+    std::vector<int> ring{next.begin()->first};
+    while (ring.size() < next.size()) ring.push_back(next.at(ring.back()));
+    const auto point = [&](int i) {
+      return HullK::Point_3(out.vertices[i].x(), out.vertices[i].y(), out.vertices[i].z());
+    };
+    const std::size_t n = ring.size();
+    std::size_t apex = 0;  // ring[0] is the lowest index (std::map order); move on while it makes a sliver
+    for (std::size_t s = 0; s < n; ++s) {
+      bool flat = false;
+      for (std::size_t k = 1; k + 1 < n && !flat; ++k)
+        flat = CGAL::collinear(point(ring[s]), point(ring[(s + k) % n]), point(ring[(s + k + 1) % n]));
+      if (!flat) {
+        apex = s;
+        break;
+      }
+    }
+    for (std::size_t k = 1; k + 1 < n; ++k)
+      out.faces.push_back({ring[apex], ring[(apex + k) % n], ring[(apex + k + 1) % n]});
   }
+  std::sort(out.faces.begin(), out.faces.end());
   return out;
 }
 
