@@ -25,6 +25,12 @@ add_library(tandem_planner
   src/grasps/pairs.cpp
   src/grasps/planner.cpp
   src/grasps/output.cpp
+  src/sequence/model.cpp
+  src/sequence/search.cpp
+  src/sequence/baseline.cpp
+  src/sequence/explain.cpp
+  src/sequence/planner.cpp
+  src/sequence/output.cpp
 )
 add_library(tandem::planner ALIAS tandem_planner)
 target_include_directories(tandem_planner PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

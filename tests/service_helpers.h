@@ -28,11 +28,16 @@ inline constexpr auto kJobTimeout = 60s;
 inline int test_domain() { return 20 + static_cast<int>(getpid() % 200); }
 
 /// One tandemd child process; killed with SIGKILL at destruction if still running. `extra_args` are appended to
-/// its command line (e.g. --security DIR).
+/// its command line (e.g. --security DIR), `env` is set in its environment (e.g. the TANDEM_TEST_PAUSE_STAGE hook).
 class Daemon {
  public:
-  Daemon(std::filesystem::path data_dir, int domain, int workers = 2, std::vector<std::string> extra_args = {})
-      : data_dir_(std::move(data_dir)), domain_(domain), workers_(workers), extra_args_(std::move(extra_args)) {
+  Daemon(std::filesystem::path data_dir, int domain, int workers = 2, std::vector<std::string> extra_args = {},
+         std::vector<std::pair<std::string, std::string>> env = {})
+      : data_dir_(std::move(data_dir)),
+        domain_(domain),
+        workers_(workers),
+        extra_args_(std::move(extra_args)),
+        env_(std::move(env)) {
     start();
   }
   ~Daemon() {
@@ -57,6 +62,7 @@ class Daemon {
     pid_ = fork();
     if (pid_ == 0) {
       std::freopen(log.c_str(), "a", stderr);
+      for (const auto& [k, v] : env_) setenv(k.c_str(), v.c_str(), 1);
       execv(bin.c_str(), argv.data());
       _exit(127);
     }
@@ -88,6 +94,7 @@ class Daemon {
   std::filesystem::path data_dir_;
   int domain_, workers_;
   std::vector<std::string> extra_args_;
+  std::vector<std::pair<std::string, std::string>> env_;
   pid_t pid_ = -1;
 };
 

@@ -35,7 +35,7 @@ TEST(Cli, ExampleThenPlanLoadWritesReport) {
   EXPECT_EQ(report["format"], "tandem.report/1");
   EXPECT_EQ(report["status"], "succeeded");
   EXPECT_EQ(report["seed"], 0);
-  ASSERT_EQ(report["parts"].size(), 5u);
+  ASSERT_EQ(report["parts"].size(), 6u);
   EXPECT_EQ(report["stages"][0]["name"], "load");
   EXPECT_GE(report["stages"][0]["seconds"].get<double>(), 0.0);
   for (const auto& p : report["parts"]) {

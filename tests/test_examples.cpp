@@ -40,7 +40,7 @@ TEST_P(ExampleAssembly, WritesAValidAssemblyInMillimetres) {
 
 INSTANTIATE_TEST_SUITE_P(Builtin, ExampleAssembly,
                          ::testing::Values(std::pair{"peg", std::size_t{2}}, std::pair{"bracket", std::size_t{4}},
-                                           std::pair{"stool", std::size_t{5}}),
+                                           std::pair{"stool", std::size_t{6}}),
                          [](const auto& info) { return info.param.first; });
 
 TEST(ExampleAssembly, WrittenAsBinaryStlLoadsTheSame) {

@@ -350,11 +350,13 @@ TEST(Precedence, BuiltinPegLeavesAlongPlusZ) {
   verify_plan(a, r);
 }
 
-TEST(Precedence, BuiltinStoolSeatThenStretcherThenLegs) {
+TEST(Precedence, BuiltinStoolSeatThenStretcherThenLegsOnTheBoard) {
   TempDir dir;
   const Assembly a = load_example(dir, "stool");
   const PrecedenceResult r = plan(a);
   ASSERT_EQ(r.status, "succeeded") << r.message;
+  ASSERT_TRUE(r.base_part);
+  EXPECT_EQ(*r.base_part, "board");  // the legs stand in its pockets: it is what stays
   expect_direction(motion(r, "seat"), Eigen::Vector3d::UnitZ());
   EXPECT_EQ(motion(r, "seat").tier, 0);
   const PartMotion& s = motion(r, "stretcher");
@@ -364,6 +366,7 @@ TEST(Precedence, BuiltinStoolSeatThenStretcherThenLegs) {
     EXPECT_GT(motion(r, leg).tier, motion(r, "seat").tier) << leg;
     EXPECT_GT(motion(r, leg).tier, s.tier) << leg;
     EXPECT_TRUE(has_edge(r, leg, "seat")) << leg;
+    EXPECT_TRUE(has_edge(r, "board", leg)) << leg;
   }
   EXPECT_TRUE(has_edge(r, "leg_left", "stretcher"));
   EXPECT_TRUE(has_edge(r, "leg_right", "stretcher"));
@@ -410,9 +413,13 @@ TEST(PrecedenceCli, StagesPrecedenceWritesJsonAndDot) {
   const auto j = nlohmann::json::parse(read_file(dir / "out" / "precedence.json"));
   EXPECT_EQ(j["format"], "tandem.precedence/1");
   EXPECT_EQ(j["status"], "succeeded");
-  EXPECT_TRUE(j["base_part"].is_null());
-  ASSERT_EQ(j["parts"].size(), 5u);
+  EXPECT_EQ(j["base_part"], "board");
+  ASSERT_EQ(j["parts"].size(), 6u);
   for (const auto& p : j["parts"]) {
+    if (p["id"] == "board") {
+      EXPECT_TRUE(p["direction"].is_null());  // the base part stays
+      continue;
+    }
     EXPECT_EQ(p["direction"].size(), 3u);
     EXPECT_EQ(p["path"].size(), 5u);
   }

@@ -41,10 +41,11 @@ nlohmann::json read_json(const fs::path& file) {
   return nlohmann::json::parse(in);
 }
 
-/// The document without what depends on the wall clock or on where the input folder was.
+/// The document without what depends on the wall clock, on where the input folder was, or on whether a stage was
+/// read back from its checkpoint after a restart.
 nlohmann::json stable(nlohmann::json j) {
   if (j.is_object()) {
-    for (const char* k : {"seconds", "load_timings", "assembly_dir", "timings"}) j.erase(k);
+    for (const char* k : {"seconds", "load_timings", "assembly_dir", "timings", "resumed"}) j.erase(k);
     for (auto& [k, v] : j.items()) v = stable(v);
   } else if (j.is_array()) {
     for (auto& v : j) v = stable(v);
@@ -290,20 +291,30 @@ TEST(Service, SameRequestIdIsTheSameJob) {
   EXPECT_EQ(client.list().size(), 1u);
 }
 
-TEST(Service, KillDuringPrecedenceThenRestartCompletesWithTheSameResult) {
+// kill -9 while the job is inside a given stage, restart: the job completes, with the same artifacts as an
+// uninterrupted in-process run, and no stage result stored twice. One case per pipeline stage after loading. The
+// sequence stage takes milliseconds on the stool, so there the first daemon pauses on entering it (the
+// TANDEM_TEST_PAUSE_STAGE hook) to be killed inside it; the restarted daemon runs without the hook.
+class KillDuringStage : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(KillDuringStage, RestartCompletesWithTheSameResult) {
+  const std::string stage = GetParam();
   TempDir dir;
   ASSERT_EQ(run_tandem("example stool --out " + (dir / "stool").string()).code, 0);
   const CliResult plan = run_tandem("plan " + (dir / "stool").string() + " --out " + (dir / "plan").string() + " --seed 11");
   ASSERT_EQ(plan.code, 0) << plan.output;
   std::string job;
   {
-    Daemon d(dir / "data", test_domain());
+    std::vector<std::pair<std::string, std::string>> env;
+    if (stage == "sequence") env.emplace_back("TANDEM_TEST_PAUSE_STAGE", "sequence:60");
+    Daemon d(dir / "data", test_domain(), 2, {}, env);
     Client client(settings_for(d));
     job = submit_stool(client, dir, 11);
-    const JobInfo running = wait_until(client, job, [](const JobInfo& j) {
-      return j.terminal() || (j.state == JobState::RUNNING && j.stage == "precedence");
+    const JobInfo running = wait_until(client, job, [&](const JobInfo& j) {
+      return j.terminal() || (j.state == JobState::RUNNING && j.stage == stage);
     });
     ASSERT_EQ(running.state, JobState::RUNNING) << "the job finished before it could be killed: " << running.error;
+    ASSERT_EQ(running.stage, stage);
     d.kill9();
   }
   Daemon d(dir / "data", test_domain());
@@ -312,9 +323,22 @@ TEST(Service, KillDuringPrecedenceThenRestartCompletesWithTheSameResult) {
   ASSERT_EQ(done.state, JobState::SUCCEEDED) << done.error;
   client.fetch(job, dir / "fetched");
   expect_same_artifacts(dir / "plan", dir / "fetched");
-  for (const auto& [stage, n] : stage_rows(dir / "data" / "jobs.db", job)) EXPECT_EQ(n, 1) << stage;
-  EXPECT_FALSE(stage_rows(dir / "data" / "jobs.db", job).empty());
+  const auto rows = stage_rows(dir / "data" / "jobs.db", job);
+  for (const auto& [name, n] : rows) EXPECT_EQ(n, 1) << name;
+  EXPECT_TRUE(std::any_of(rows.begin(), rows.end(), [&](const auto& r) { return r.first == stage; }))
+      << "the interrupted stage was run again and stored once";
+  // Stages finished before the kill are read back from their checkpoints; the interrupted one runs again.
+  const std::vector<std::string> order{"load", "precedence", "grasps", "sequence"};
+  const auto killed_at = std::find(order.begin(), order.end(), stage) - order.begin();
+  const auto report = read_json(dir / "fetched" / "report.json");
+  for (const auto& s : report["stages"]) {
+    const auto k = std::find(order.begin(), order.end(), s["name"].get<std::string>()) - order.begin();
+    EXPECT_EQ(s.value("resumed", false), k > 0 && k < killed_at) << s["name"];
+  }
 }
+
+INSTANTIATE_TEST_SUITE_P(Service, KillDuringStage, ::testing::Values("precedence", "grasps", "sequence"),
+                         [](const auto& info) { return info.param; });
 
 TEST(Service, CancelDuringTheLongestStage) {
   TempDir dir;
@@ -324,9 +348,10 @@ TEST(Service, CancelDuringTheLongestStage) {
   const std::string job =
       client.submit(tandem::client::make_request(dir / "stool", {}, client.client_id())).job_id;
   const JobInfo running = wait_until(client, job, [](const JobInfo& j) {
-    return j.terminal() || (j.state == JobState::RUNNING && j.stage == "precedence");
+    return j.terminal() || (j.state == JobState::RUNNING && j.stage == "grasps");
   });
   ASSERT_EQ(running.state, JobState::RUNNING);
+  std::this_thread::sleep_for(500ms);  // well inside the stage's candidate checks, not at its first progress sample
   const auto t0 = std::chrono::steady_clock::now();
   const JobInfo cancelled = client.cancel(job);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -369,7 +394,7 @@ TEST(Service, CrashAfterACompletedStageResumesFromItsCheckpoint) {
     client.fetch(job, dir / "first");
     d.kill9();
   }
-  // Put the store and the job folder in the state a kill -9 leaves between the commit of the precedence checkpoint
+  // Put the store and the job folder in the state a kill -9 leaves between the commit of the last stage checkpoint
   // and the final commit: the job still RUNNING, no artifacts recorded, out/ gone.
   const fs::path db_file = dir / "data" / "jobs.db";
   {
@@ -399,10 +424,15 @@ TEST(Service, CrashAfterACompletedStageResumesFromItsCheckpoint) {
   ASSERT_EQ(done.state, JobState::SUCCEEDED) << done.error;
   client.fetch(job, dir / "second");
   const auto report = read_json(dir / "second" / "report.json");
-  ASSERT_EQ(report["stages"].size(), 2u);
+  ASSERT_EQ(report["stages"].size(), 4u);
+  EXPECT_EQ(report["stages"][0].value("resumed", false), false) << "loading is always redone";
   EXPECT_EQ(report["stages"][1]["name"], "precedence");
-  EXPECT_EQ(report["stages"][1].value("resumed", false), true) << "resumed from the checkpoint, not recomputed";
-  for (const char* f : {"precedence.json", "precedence.dot"}) {
+  EXPECT_EQ(report["stages"][2]["name"], "grasps");
+  EXPECT_EQ(report["stages"][3]["name"], "sequence");
+  for (int k : {1, 2, 3})
+    EXPECT_EQ(report["stages"][k].value("resumed", false), true) << "resumed from the checkpoint, not recomputed";
+  EXPECT_EQ(report["objective"], read_json(dir / "first" / "report.json")["objective"]);
+  for (const char* f : {"precedence.json", "precedence.dot", "grasps.json", "sequence.json"}) {
     std::ifstream a(dir / "first" / f, std::ios::binary), b(dir / "second" / f, std::ios::binary);
     EXPECT_EQ(std::string(std::istreambuf_iterator<char>(a), {}), std::string(std::istreambuf_iterator<char>(b), {}))
         << f;

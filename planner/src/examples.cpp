@@ -41,7 +41,8 @@ TriMesh rectilinear_solid(const std::vector<Box>& add, const std::vector<Box>& s
   auto solid = [&](std::array<int, 3> c) {
     for (int a = 0; a < 3; ++a)
       if (c[a] < 0 || c[a] >= n[a]) return false;
-    const Eigen::Vector3d centre(0.5 * (coord(0, c[0]) + coord(0, c[0] + 1)), 0.5 * (coord(1, c[1]) + coord(1, c[1] + 1)),
+    const Eigen::Vector3d centre(0.5 * (coord(0, c[0]) + coord(0, c[0] + 1)),
+                                 0.5 * (coord(1, c[1]) + coord(1, c[1] + 1)),
                                  0.5 * (coord(2, c[2]) + coord(2, c[2] + 1)));
     bool in = std::any_of(add.begin(), add.end(), [&](const Box& b) { return contains(b, centre); });
     return in && std::none_of(subtract.begin(), subtract.end(), [&](const Box& b) { return contains(b, centre); });
@@ -92,32 +93,42 @@ Example make_example(const std::string& name) {
   if (name == "peg") {
     // A 20 mm square peg in a blind hole with 0.2 mm clearance per side, resting on the hole bottom.
     ex.description = "peg in a blind hole (2 parts): the peg leaves only along +z";
-    ex.parts.push_back({"block", rectilinear_solid({mm_column(0, 0, 60, 60, 0, 40)}, {mm_column(0, 0, 20.4, 20.4, 10, 41)})});
+    ex.parts.push_back(
+        {"block", rectilinear_solid({mm_column(0, 0, 60, 60, 0, 40)}, {mm_column(0, 0, 20.4, 20.4, 10, 41)})});
     ex.parts.push_back({"peg", rectilinear_solid({mm_column(0, 0, 20, 20, 10, 60)})});
   } else if (name == "bracket") {
     // A base plate, an angle bracket on it, and two pins through the bracket foot into blind holes of the plate.
+    // The plate is 20 mm thick so its sides offer finger contacts above the grasp stage's 1 cm ground clearance.
     ex.description = "angle bracket pinned to a plate (4 parts)";
-    ex.parts.push_back({"plate", rectilinear_solid({mm_column(0, 0, 100, 40, 0, 10)},
-                                                   {mm_column(-30, 0, 8.4, 8.4, 4, 11), mm_column(30, 0, 8.4, 8.4, 4, 11)})});
-    ex.parts.push_back({"angle", rectilinear_solid({mm_box(-40, -20, 10, 40, 20, 18), mm_box(-40, 12, 18, 40, 20, 58)},
-                                                   {mm_column(-30, 0, 8.4, 8.4, 9, 19), mm_column(30, 0, 8.4, 8.4, 9, 19)})});
-    ex.parts.push_back({"pin_a", rectilinear_solid({mm_column(-30, 0, 8, 8, 4, 26)})});
-    ex.parts.push_back({"pin_b", rectilinear_solid({mm_column(30, 0, 8, 8, 4, 26)})});
+    ex.parts.push_back(
+        {"plate", rectilinear_solid({mm_column(0, 0, 100, 40, 0, 20)},
+                                    {mm_column(-30, 0, 8.4, 8.4, 14, 21), mm_column(30, 0, 8.4, 8.4, 14, 21)})});
+    ex.parts.push_back(
+        {"angle", rectilinear_solid({mm_box(-40, -20, 20, 40, 20, 28), mm_box(-40, 12, 28, 40, 20, 68)},
+                                    {mm_column(-30, 0, 8.4, 8.4, 19, 29), mm_column(30, 0, 8.4, 8.4, 19, 29)})});
+    ex.parts.push_back({"pin_a", rectilinear_solid({mm_column(-30, 0, 8, 8, 14, 36)})});
+    ex.parts.push_back({"pin_b", rectilinear_solid({mm_column(30, 0, 8, 8, 14, 36)})});
   } else if (name == "stool") {
-    // Three legs standing on the table, their tops in blind pockets under the seat; a stretcher runs along x through
-    // holes in the two front legs. Disassembly: seat up (+z), stretcher sideways (x), then the legs.
-    ex.description = "stool (5 parts): seat, three legs, stretcher; insertions along z and x";
+    // A stool on a base board: three legs stand in blind pockets of the board, their tops in blind pockets under the
+    // seat; a stretcher runs along x through holes in the two front legs. The board keeps the legs connected once
+    // the seat is off (the sequence stage requires the remaining parts to stay in contact), and its tab on the left
+    // is where the hold arm grips it. Disassembly: seat up (+z), stretcher sideways (x), the legs up, the board stays.
+    ex.description = "stool on a base board (6 parts): seat, three legs, stretcher, board; insertions along z and x";
     const double lx = 80, ly = -60, by = 80;
-    ex.parts.push_back({"seat", rectilinear_solid({mm_column(0, 0, 240, 220, 180, 210)},
-                                                  {mm_column(-lx, ly, 20.4, 20.4, 179, 200),
-                                                   mm_column(lx, ly, 20.4, 20.4, 179, 200),
-                                                   mm_column(0, by, 20.4, 20.4, 179, 200)})});
-    const Box hole_l = mm_box(-lx - 11, ly - 5.2, 74.8, -lx + 11, ly + 5.2, 85.2);
-    const Box hole_r = mm_box(lx - 11, ly - 5.2, 74.8, lx + 11, ly + 5.2, 85.2);
-    ex.parts.push_back({"leg_back", rectilinear_solid({mm_column(0, by, 20, 20, 0, 200)})});
-    ex.parts.push_back({"leg_left", rectilinear_solid({mm_column(-lx, ly, 20, 20, 0, 200)}, {hole_l})});
-    ex.parts.push_back({"leg_right", rectilinear_solid({mm_column(lx, ly, 20, 20, 0, 200)}, {hole_r})});
-    ex.parts.push_back({"stretcher", rectilinear_solid({mm_box(-lx - 20, ly - 5, 74.8, lx + 20, ly + 5, 84.8)})});
+    ex.parts.push_back(
+        {"board", rectilinear_solid({mm_box(-130, -110, 0, 130, 120, 20), mm_box(-170, -20, 0, -130, 20, 20)},
+                                    {mm_column(-lx, ly, 20.4, 20.4, 10, 21), mm_column(lx, ly, 20.4, 20.4, 10, 21),
+                                     mm_column(0, by, 20.4, 20.4, 10, 21)})});
+    ex.parts.push_back(
+        {"seat", rectilinear_solid({mm_column(0, 0, 240, 220, 190, 220)},
+                                   {mm_column(-lx, ly, 20.4, 20.4, 189, 210), mm_column(lx, ly, 20.4, 20.4, 189, 210),
+                                    mm_column(0, by, 20.4, 20.4, 189, 210)})});
+    const Box hole_l = mm_box(-lx - 11, ly - 5.2, 84.8, -lx + 11, ly + 5.2, 95.2);
+    const Box hole_r = mm_box(lx - 11, ly - 5.2, 84.8, lx + 11, ly + 5.2, 95.2);
+    ex.parts.push_back({"leg_back", rectilinear_solid({mm_column(0, by, 20, 20, 10, 210)})});
+    ex.parts.push_back({"leg_left", rectilinear_solid({mm_column(-lx, ly, 20, 20, 10, 210)}, {hole_l})});
+    ex.parts.push_back({"leg_right", rectilinear_solid({mm_column(lx, ly, 20, 20, 10, 210)}, {hole_r})});
+    ex.parts.push_back({"stretcher", rectilinear_solid({mm_box(-lx - 20, ly - 5, 84.8, lx + 20, ly + 5, 94.8)})});
   } else {
     std::string known;
     for (const auto& n : example_names()) known += (known.empty() ? "" : ", ") + n;
@@ -127,7 +138,8 @@ Example make_example(const std::string& name) {
 }
 
 nlohmann::json example_assembly_json(const Example& example) {
-  return {{"format", "tandem.assembly/1"}, {"name", example.name}, {"description", example.description}, {"unit", "mm"}};
+  return {
+      {"format", "tandem.assembly/1"}, {"name", example.name}, {"description", example.description}, {"unit", "mm"}};
 }
 
 }  // namespace tandem::planner

@@ -13,8 +13,8 @@ namespace tandem::planner {
 namespace fs = std::filesystem;
 
 namespace {
-constexpr Stage kAll[] = {Stage::Load, Stage::Precedence, Stage::Grasps, Stage::Sequence,
-                          Stage::Fixture, Stage::Motion, Stage::Verify};
+constexpr Stage kAll[] = {Stage::Load,    Stage::Precedence, Stage::Grasps, Stage::Sequence,
+                          Stage::Fixture, Stage::Motion,     Stage::Verify};
 
 nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
@@ -31,19 +31,26 @@ void write_atomically(const fs::path& file, const std::string& text) {
 
 const char* stage_name(Stage s) {
   switch (s) {
-    case Stage::Load: return "load";
-    case Stage::Precedence: return "precedence";
-    case Stage::Grasps: return "grasps";
-    case Stage::Sequence: return "sequence";
-    case Stage::Fixture: return "fixture";
-    case Stage::Motion: return "motion";
-    case Stage::Verify: return "verify";
+    case Stage::Load:
+      return "load";
+    case Stage::Precedence:
+      return "precedence";
+    case Stage::Grasps:
+      return "grasps";
+    case Stage::Sequence:
+      return "sequence";
+    case Stage::Fixture:
+      return "fixture";
+    case Stage::Motion:
+      return "motion";
+    case Stage::Verify:
+      return "verify";
   }
   return "?";
 }
 
 const std::vector<Stage>& implemented_stages() {
-  static const std::vector<Stage> s{Stage::Load, Stage::Precedence};
+  static const std::vector<Stage> s{Stage::Load, Stage::Precedence, Stage::Grasps, Stage::Sequence};
   return s;
 }
 
@@ -72,6 +79,47 @@ Stage parse_stages(const std::string& list) {
   return *last;
 }
 
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// A stage's options with the job's seed: every random choice of a run derives from it.
+template <class Options>
+Options seeded(Options o, std::uint64_t seed) {
+  o.seed = seed;
+  return o;
+}
+
+/// Runs one stage, or reads it back from its checkpoint, and records its document and wall time. `compute` returns
+/// the stage's typed result, `to_json` its document, `from_json` the typed result of a checkpointed document.
+template <class T, class Compute, class ToJson, class FromJson>
+void run_stage(Stage stage, const PlanOptions& options, PlanResult& r, std::optional<T>& out, ProgressSink& progress,
+               Compute compute, ToJson to_json, FromJson from_json) {
+  const std::string name = stage_name(stage);
+  if (auto it = options.resume.find(stage); it != options.resume.end()) {
+    out = from_json(it->second.output);
+    r.documents[stage] = it->second.output;
+    r.stage_seconds.emplace_back(name, it->second.seconds);
+    r.resumed_stages.push_back(name);
+    progress.progress(name, 1.0, "resumed from its checkpoint");
+  } else {
+    const auto t0 = std::chrono::steady_clock::now();
+    out = compute();
+    const double seconds = seconds_since(t0);
+    r.documents[stage] = to_json(*out);
+    r.stage_seconds.emplace_back(name, seconds);
+    if (options.on_stage_done) options.on_stage_done(stage, {r.documents[stage], seconds});
+  }
+  if (out->status != "succeeded") {
+    r.status = out->status;
+    r.error = name + ": " + out->message;
+  }
+}
+
+}  // namespace
+
 PlanResult run_plan(const fs::path& assembly_dir, const PlanOptions& options, Executor& executor,
                     const CancelToken& cancel, ProgressSink& progress) {
   PlanResult r;
@@ -85,29 +133,34 @@ PlanResult run_plan(const fs::path& assembly_dir, const PlanOptions& options, Ex
     progress.progress("load", 0.0, "reading meshes");
     const auto t0 = std::chrono::steady_clock::now();
     r.assembly = load_assembly(assembly_dir, options.load, executor, cancel);
-    r.stage_seconds.emplace_back("load", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    r.stage_seconds.emplace_back("load", seconds_since(t0));
     r.warnings = r.assembly->warnings;
     progress.progress("load", 1.0, std::to_string(r.assembly->parts.size()) + " parts");
-    if (options.until >= Stage::Precedence) {
-      if (auto it = options.resume.find(Stage::Precedence); it != options.resume.end()) {
-        r.precedence = precedence_from_json(it->second.output, *r.assembly);
-        r.stage_seconds.emplace_back("precedence", it->second.seconds);
-        r.resumed_stages.push_back("precedence");
-        progress.progress("precedence", 1.0, "resumed from its checkpoint");
-      } else {
-        const auto t1 = std::chrono::steady_clock::now();
-        PrecedenceOptions popt = options.precedence;
-        popt.seed = options.seed;
-        r.precedence = plan_precedence(*r.assembly, popt, executor, cancel, progress);
-        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-        r.stage_seconds.emplace_back("precedence", seconds);
-        if (options.on_stage_done) options.on_stage_done(Stage::Precedence, {precedence_json(*r.precedence), seconds});
-      }
-      if (r.precedence->status != "succeeded") {
-        r.status = r.precedence->status;
-        r.error = "precedence: " + r.precedence->message;
-      }
-    }
+    const Assembly& assembly = *r.assembly;
+    const auto stop = [&](Stage s) { return options.until < s || r.status != "succeeded"; };
+    if (!stop(Stage::Precedence))
+      run_stage(
+          Stage::Precedence, options, r, r.precedence, progress,
+          [&] {
+            return plan_precedence(assembly, seeded(options.precedence, options.seed), executor, cancel, progress);
+          },
+          precedence_json, [&](const nlohmann::json& d) { return precedence_from_json(d, assembly); });
+    if (!stop(Stage::Grasps))
+      run_stage(
+          Stage::Grasps, options, r, r.grasps, progress,
+          [&] {
+            return plan_grasps(assembly, *r.precedence, workcell, seeded(options.grasps, options.seed), executor,
+                               cancel, progress);
+          },
+          grasps_json, [&](const nlohmann::json& d) { return grasps_from_json(d, assembly); });
+    if (!stop(Stage::Sequence))
+      run_stage(
+          Stage::Sequence, options, r, r.sequence, progress,
+          [&] {
+            return plan_sequence(assembly, *r.precedence, *r.grasps, workcell, seeded(options.sequence, options.seed),
+                                 executor, cancel, progress);
+          },
+          sequence_json, [&](const nlohmann::json& d) { return sequence_from_json(d, assembly); });
   } catch (const InputError& e) {
     r.status = "failed";
     r.error = e.what();
@@ -134,9 +187,14 @@ nlohmann::json report_json(const PlanResult& r) {
     nlohmann::json stage = {{"name", name}, {"seconds", s}};
     if (std::find(r.resumed_stages.begin(), r.resumed_stages.end(), name) != r.resumed_stages.end())
       stage["resumed"] = true;
-    if (name == "precedence" && r.precedence) stage["counters"] = precedence_json(*r.precedence)["counters"];
+    for (const auto& [stage_id, doc] : r.documents)
+      if (name == stage_name(stage_id) && doc.contains("counters")) stage["counters"] = doc["counters"];
     j["stages"].push_back(stage);
   }
+  // The objective of the plan, f3 in centimetres as sequence.json and the paper report it.
+  if (auto it = r.documents.find(Stage::Sequence);
+      it != r.documents.end() && !it->second.value("objective", nlohmann::json()).is_null())
+    j["objective"] = it->second["objective"];
   j["parts"] = nlohmann::json::array();
   j["contacts"] = nlohmann::json::array();
   if (r.assembly) {
@@ -157,7 +215,8 @@ nlohmann::json report_json(const PlanResult& r) {
                             {"bbox_min", vec(p.stats.aabb.min)},
                             {"bbox_max", vec(p.stats.aabb.max)}});
     }
-    for (const auto& c : a.contacts) j["contacts"].push_back({{"a", c.a}, {"b", c.b}, {"penetration_m", c.penetration_m}});
+    for (const auto& c : a.contacts)
+      j["contacts"].push_back({{"a", c.a}, {"b", c.b}, {"penetration_m", c.penetration_m}});
     nlohmann::json load_timings = nlohmann::json::object();
     for (const auto& [name, s] : a.timings) load_timings[name] = s;
     j["load_timings"] = load_timings;
@@ -170,10 +229,9 @@ void write_artifacts(const PlanResult& result, const fs::path& out) {
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) throw InputError(out.string() + ": cannot create the output folder (" + ec.message() + ")");
-  if (result.precedence) {
-    write_atomically(out / "precedence.json", precedence_json(*result.precedence).dump(2) + "\n");
-    write_atomically(out / "precedence.dot", precedence_dot(*result.precedence));
-  }
+  for (const auto& [stage, doc] : result.documents)
+    write_atomically(out / (std::string(stage_name(stage)) + ".json"), doc.dump(2) + "\n");
+  if (result.precedence) write_atomically(out / "precedence.dot", precedence_dot(*result.precedence));
   write_atomically(out / "report.json", report_json(result).dump(2) + "\n");
 }
 

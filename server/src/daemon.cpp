@@ -124,9 +124,16 @@ class Daemon::JobProgress final : public planner::ProgressSink {
     if (a_->cancelled) return;
     if (changed) d_.store_->update_state(snapshot);  // the last stage reached survives a crash, for `status`
     d_.publish(snapshot);
+    if (changed && stage == d_.options_.pause_stage) pause();
   }
 
  private:
+  void pause() {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(d_.options_.pause_seconds);
+    while (std::chrono::steady_clock::now() < end && !a_->token.cancelled())
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+
   Daemon& d_;
   std::shared_ptr<Active> a_;
 };
@@ -225,6 +232,8 @@ void Daemon::publish_result(const JobRecord& job, const std::vector<ArtifactReco
   r.job_id(job.job_id);
   const fs::path report = job_dir(job.job_id) / "out" / "report.json";
   r.report_json(fs::exists(report) ? read_text(report) : "");
+  const fs::path sequence = job_dir(job.job_id) / "out" / "sequence.json";
+  r.sequence_json(fs::exists(sequence) ? read_text(sequence) : "");
   r.outcome(job.state == idl::JobState::SUCCEEDED ? "succeeded"
             : job.state == idl::JobState::CANCELLED ? "cancelled"
             : job.reason == "infeasible"            ? "infeasible"

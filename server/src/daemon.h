@@ -28,6 +28,11 @@ struct DaemonOptions {
   std::string participant_profile = "tandem_participant";
   idl::SecurityConfig security;  ///< DDS Security identity (--security DIR: DIR/daemon); off when dir is empty
   RequestLimits limits;
+  /// Test hook for crash tests (env TANDEM_TEST_PAUSE_STAGE=stage:seconds): a job pauses this long when it enters
+  /// the named stage, so a test can kill the daemon inside a stage that otherwise takes milliseconds. Cancel and
+  /// SIGTERM still interrupt the pause. Off (empty) unless set.
+  std::string pause_stage;
+  double pause_seconds = 0.0;
 };
 
 /// The running service. start() recovers the store and begins serving; stop() drains (SIGTERM).

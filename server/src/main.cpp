@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 
 #include <csignal>
+#include <cstdlib>
 #include <malloc.h>
 #include <cstdio>
 #include <pthread.h>
@@ -54,6 +55,20 @@ int main(int argc, char** argv) {
     opt.domain = tandem::idl::resolve_domain(domain);
     opt.profile_file = tandem::idl::resolve_profile_file(opt.profile_file);
     if (!security_dir.empty()) opt.security = {security_dir, "daemon"};
+    if (const char* pause = std::getenv("TANDEM_TEST_PAUSE_STAGE")) {
+      const std::string v = pause;
+      const auto colon = v.find(':');
+      char* end = nullptr;
+      const double seconds = colon == std::string::npos ? -1 : std::strtod(v.c_str() + colon + 1, &end);
+      if (colon == std::string::npos || seconds < 0 || (end && *end)) {
+        std::fprintf(stderr, "tandemd: TANDEM_TEST_PAUSE_STAGE: expected stage:seconds (e.g. sequence:3), got '%s'\n",
+                     pause);
+        return 2;
+      }
+      opt.pause_stage = v.substr(0, colon);
+      opt.pause_seconds = seconds;
+      std::fprintf(stderr, "tandemd: test hook: jobs pause %.1f s entering stage %s\n", seconds, opt.pause_stage.c_str());
+    }
     tandem::server::Daemon daemon(opt);
     daemon.start();
     int sig = 0;

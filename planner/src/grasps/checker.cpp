@@ -2,6 +2,7 @@
 // checks, then the retract pose. Each result stops at its first rejecting check, whose name is its reason.
 #include <algorithm>
 
+#include "../precedence/random.h"
 #include "stage.h"
 
 namespace tandem::planner::grasps {
@@ -179,35 +180,64 @@ Outcome Checker::check(const Candidate& c, std::uint64_t seed) {
     return g;
   };
 
+  // A 7-joint arm reaches most poses in many ways, and the first IK solution may sweep a link through an obstacle
+  // another one avoids: after a collision (not after "ik"), retry from random configurations. Only t = 0 starts
+  // afresh; later timesteps follow from the previous one, so the move stays a small joint motion.
+  const auto random_start = [&](ArmRole role, std::uint64_t rng) {
+    const JointBounds& b = (role == ArmRole::Move ? move_ik_ : hold_ik_).bounds();
+    precedence::SplitMix r(rng);
+    Eigen::VectorXd q(b.lower.size());
+    for (Eigen::Index k = 0; k < q.size(); ++k) q[k] = b.lower[k] + r.uniform() * (b.upper[k] - b.lower[k]);
+    return q;
+  };
+  const auto start = [&](ArmRole role, int attempt, std::uint64_t rng) {
+    return attempt == 0 ? wc.arm(role).rest : random_start(role, rng);
+  };
+
   if (out.hold_reason.empty()) {
-    Grasp g = base_grasp();
-    Eigen::VectorXd q;
-    out.hold_reason = arm_at(ArmRole::Hold, c.pose, Eigen::Vector3d::Zero(), wc.hold().rest, seed ^ 0x1001, q,
-                             hold_hits);
-    if (out.hold_reason.empty() && !retract(ArmRole::Hold, q, seed ^ 0x1002, g)) out.hold_reason = "retract";
-    if (out.hold_reason.empty()) {
-      g.poses = {c.pose};
-      g.q = {q};
-      g.hold_fix = names(s, hold_hits);
-      g.hold_move = g.hold_fix;
-      out.hold = std::move(g);
+    const std::vector<char> gripper_hits = hold_hits;
+    for (int attempt = 0; attempt <= o.collision_retries; ++attempt) {
+      Grasp g = base_grasp();
+      Eigen::VectorXd q;
+      hold_hits = gripper_hits;
+      const std::uint64_t rng = seed ^ (0x1001 + 0x10000 * static_cast<std::uint64_t>(attempt));
+      out.hold_reason = arm_at(ArmRole::Hold, c.pose, Eigen::Vector3d::Zero(), start(ArmRole::Hold, attempt, rng ^ 7),
+                               rng, q, hold_hits);
+      if (out.hold_reason.empty() && !retract(ArmRole::Hold, q, rng ^ 0x3, g)) out.hold_reason = "retract";
+      if (out.hold_reason.empty()) {
+        g.poses = {c.pose};
+        g.q = {q};
+        g.hold_fix = names(s, hold_hits);
+        g.hold_move = g.hold_fix;
+        out.hold = std::move(g);
+        break;
+      }
+      if (out.hold_reason == "ik" || out.hold_reason == "retract") break;
     }
   }
   if (out.move_reason.empty()) {
-    Grasp g = base_grasp();
-    Eigen::VectorXd from = wc.move().rest;
-    for (std::size_t t = 0; t < steps && out.move_reason.empty(); ++t) {
-      const Eigen::Isometry3d pose = translated(c.pose, sp.timesteps[t]);
-      Eigen::VectorXd q;
-      out.move_reason = arm_at(ArmRole::Move, pose, sp.timesteps[t], from, seed ^ (0x2000 + t), q, move_hits);
-      g.poses.push_back(pose);
-      g.q.push_back(q);
-      from = q;
-    }
-    if (out.move_reason.empty() && !retract(ArmRole::Move, g.q.front(), seed ^ 0x2100, g)) out.move_reason = "retract";
-    if (out.move_reason.empty()) {
-      g.collide_move = names(s, move_hits);
-      out.move = std::move(g);
+    const std::vector<char> gripper_hits = move_hits;
+    for (int attempt = 0; attempt <= o.collision_retries; ++attempt) {
+      Grasp g = base_grasp();
+      move_hits = gripper_hits;
+      const std::uint64_t rng = seed ^ (0x2000 + 0x10000 * static_cast<std::uint64_t>(attempt));
+      Eigen::VectorXd from = start(ArmRole::Move, attempt, rng ^ 7);
+      for (std::size_t t = 0; t < steps && out.move_reason.empty(); ++t) {
+        const Eigen::Isometry3d pose = translated(c.pose, sp.timesteps[t]);
+        Eigen::VectorXd q;
+        out.move_reason = arm_at(ArmRole::Move, pose, sp.timesteps[t], from, rng + t, q, move_hits);
+        g.poses.push_back(pose);
+        g.q.push_back(q);
+        from = q;
+      }
+      if (out.move_reason.empty() && !retract(ArmRole::Move, g.q.front(), rng ^ 0x100, g)) out.move_reason = "retract";
+      if (out.move_reason.empty()) {
+        g.collide_move = names(s, move_hits);
+        out.move = std::move(g);
+        break;
+      }
+      if (out.move_reason == "ik" || out.move_reason == "retract") break;
+      if (attempt < o.collision_retries) out.move_reason.clear();
     }
   }
   return out;

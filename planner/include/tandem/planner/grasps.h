@@ -34,7 +34,8 @@ struct GraspOptions {
   int timesteps = 3;                 ///< poses along the path checked for the move arm (assembled … end)
   double retract_step_m = 0.01;      ///< RETRACT_DELTA_NEAR
   int max_retract_steps = 20;
-  int extra_batches = 3;             ///< further sampling batches for a part still lacking a move or hold grasp
+  int collision_retries = 4;         ///< IK restarts from random configurations after an arm collision
+  int extra_batches = 10;            ///< further sampling batches for a part still lacking a move or hold grasp
   std::size_t max_grasps = 100;      ///< kept move and kept hold grasps per part (max_n_grasp)
   std::uint64_t seed = 0;
 };

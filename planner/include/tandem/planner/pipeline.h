@@ -11,7 +11,9 @@
 
 #include "tandem/planner/assembly.h"
 #include "tandem/planner/executor.h"
+#include "tandem/planner/grasps.h"
 #include "tandem/planner/precedence.h"
+#include "tandem/planner/sequence.h"
 
 namespace tandem::planner {
 
@@ -37,6 +39,8 @@ struct PlanOptions {
   std::uint64_t seed = 0;          ///< every random choice of the run derives from it
   Stage until = Stage::Load;       ///< stop after this stage
   PrecedenceOptions precedence;    ///< its seed is replaced by `seed`
+  GraspOptions grasps;             ///< its seed is replaced by `seed`
+  SequenceOptions sequence;        ///< its seed is replaced by `seed`
   /// Stages finished by an earlier, interrupted run of the same job: read back instead of recomputed. Loading is
   /// always redone (it is the cheap parse of the input that every later stage refers to).
   std::map<Stage, StageCheckpoint> resume;
@@ -53,6 +57,11 @@ struct PlanResult {
   std::string workcell;
   std::optional<Assembly> assembly;
   std::optional<PrecedenceResult> precedence;  ///< when the precedence stage ran
+  std::optional<GraspResult> grasps;           ///< when the grasp stage ran
+  std::optional<SequenceResult> sequence;      ///< when the sequence stage ran
+  /// The artifact document of every finished stage (what `<stage>.json` holds), keyed by stage; a resumed stage
+  /// keeps its checkpointed document, so the files match an uninterrupted run byte for byte.
+  std::map<Stage, nlohmann::json> documents;
   std::vector<std::pair<std::string, double>> stage_seconds;
   std::vector<std::string> resumed_stages;  ///< stages read back from a checkpoint
   std::vector<std::string> warnings;
