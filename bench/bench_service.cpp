@@ -353,18 +353,21 @@ int run(int argc, char** argv) {
   std::this_thread::sleep_for(2s);  // idle again: no job running, workers parked
   const Memory mem_jobs = memory_of(daemon->pid());
 
-  // Cancel latency: from the cancel request to the CANCELLED status, in the middle of the longest stage.
+  // Cancel latency: from the cancel request to the CANCELLED status, 1 s into the longest stage (grasps).
   std::vector<double> cancel_ms;
   int cancel_missed = 0;
+  tandem::client::SubmitOptions grasp_options;
+  grasp_options.stages = "grasps";
   for (int k = 0; k < 5; ++k) {
-    const std::string id = submit(*client, tandem::client::make_request(tmp / "stool", stool_options, client->client_id()));
+    const std::string id = submit(*client, tandem::client::make_request(tmp / "stool", grasp_options, client->client_id()));
     JobInfo j = client->status(id);
     const auto give_up = SteadyClock::now() + 60s;
-    while (!j.terminal() && !(j.state == tandem::idl::JobState::RUNNING && j.stage == "precedence") &&
+    while (!j.terminal() && !(j.state == tandem::idl::JobState::RUNNING && j.stage == "grasps") &&
            SteadyClock::now() < give_up) {
       std::this_thread::sleep_for(5ms);
       j = client->status(id);
     }
+    std::this_thread::sleep_for(1s);
     const auto c0 = SteadyClock::now();
     const JobInfo after = client->cancel(id);
     if (after.state == tandem::idl::JobState::CANCELLED)
@@ -448,7 +451,7 @@ int run(int argc, char** argv) {
                 static_cast<long long>(kFetchTimeout.count()), f->failed, 2 * repeat, verdict(f->failed == 0));
   }
   if (!cancel_ms.empty())
-    std::printf("| cancel during precedence → CANCELLED status (n=%zu, %d finished first): median / max | %.1f / %.1f ms "
+    std::printf("| cancel 1 s into the grasp stage → CANCELLED status (n=%zu, %d finished first): median / max | %.1f / %.1f ms "
                 "| ≤ 1 s | %s |\n",
                 cancel_ms.size(), cancel_missed, tandem::bench::median(cancel_ms), percentile(cancel_ms, 1.0),
                 verdict(percentile(cancel_ms, 1.0) <= 1000.0));

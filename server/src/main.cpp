@@ -40,8 +40,11 @@ int main(int argc, char** argv) {
   }
 
   // A long-lived daemon: glibc gives every planning thread its own malloc arena, and each keeps the pages of the
-  // largest job it ran. Two arenas bound that retention (measured with bench_service).
+  // largest job it ran. Two arenas bound that retention (measured with bench_service). A fixed mmap threshold keeps
+  // large buffers (meshes, JSON documents, artifact chunks) out of the heap, so they go back to the system when
+  // freed; glibc's default threshold grows after the first large free and then keeps such blocks in the arenas.
   mallopt(M_ARENA_MAX, 2);
+  mallopt(M_MMAP_THRESHOLD, 256 * 1024);
 
   // Block the stop signals before any thread exists, so only sigwait below ever sees them.
   sigset_t stop_signals;
