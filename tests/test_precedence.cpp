@@ -325,6 +325,9 @@ TEST(Precedence, LastTierSplitsFloatingThenGroundAndANamedBaseStays) {
   ASSERT_EQ(free.status, "succeeded") << free.message;
   EXPECT_FALSE(free.base_part);
   EXPECT_EQ(free.tiers, (std::vector<std::vector<std::string>>{{"block"}, {"plate"}}));
+  // The plate carries the block: split into a later tier, it gets the contact edge (assembled first), which the
+  // sequence stage's supportive-hold term f1 reads.
+  EXPECT_TRUE(has_edge(free, "plate", "block"));
   TempDir dir2;
   const PrecedenceResult based = plan(load_parts(dir2, parts, {{"base_part", "block"}}));
   ASSERT_EQ(based.status, "succeeded") << based.message;

@@ -17,6 +17,8 @@ using namespace precedence;
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Parts this close count as touching for contact edges: CAD contact is exact, and FCL meets coplanar faces.
+constexpr double kTouching = 1e-5;  // m
 
 std::string format_direction(const Eigen::Vector3d& d) {
   const char* axes[] = {"+z", "-z", "+x", "-x", "+y", "-y"};
@@ -118,7 +120,7 @@ class Planner {
                  std::vector<std::optional<std::size_t>>& chosen, std::vector<std::vector<Verdict>>& verdicts);
   std::vector<BlockedPart> explain(const std::vector<std::size_t>& movers, const std::vector<std::size_t>& present,
                                    const std::vector<std::vector<Verdict>>& verdicts);
-  void build_graph(PrecedenceResult& r, const std::vector<int>& round, const std::vector<std::size_t>& last_tier,
+  void build_graph(PrecedenceResult& r, const std::vector<int>& tier, const std::vector<std::size_t>& last_tier,
                    std::optional<std::size_t> base);
 
   const Assembly& a_;
@@ -368,7 +370,12 @@ PrecedenceResult Planner::run() {
       r.parts.push_back(mo);
     }
   }
-  if (r.status == "succeeded") build_graph(r, round, last_tier, base);
+  // Edges follow the final tiers: the floating/ground split makes the ground parts a later tier than the floating
+  // ones they carry (SPEC §2.5 checks tier k against every tier < k).
+  std::vector<int> level(n_, -1);
+  for (std::size_t p = 0; p < n_; ++p)
+    if (round[p] >= 0) level[p] = tier_of.at(a_.parts[p].id);
+  if (r.status == "succeeded") build_graph(r, level, last_tier, base);
   r.counters = counters_;
   progress_.progress("precedence", 1.0, std::to_string(r.tiers.size()) + " tiers");
   return r;
@@ -396,16 +403,44 @@ std::vector<Eigen::Vector3d> sample_surface(const TriMesh& mesh, std::size_t cou
   return out;
 }
 
-void Planner::build_graph(PrecedenceResult& r, const std::vector<int>& round, const std::vector<std::size_t>& last_tier,
+void Planner::build_graph(PrecedenceResult& r, const std::vector<int>& tier, const std::vector<std::size_t>& last_tier,
                           std::optional<std::size_t> base) {
+  // Contact graph: pairs closer than contact_eps (FCL mesh distance, 0 when touching).
+  const double eps = a_.contact_eps_m;
+  std::vector<std::pair<std::size_t, std::size_t>> near;
+  for (std::size_t i = 0; i < n_; ++i)
+    for (std::size_t j = i + 1; j < n_; ++j)
+      if (aabb_gap(a_.parts[i].stats.aabb, a_.parts[j].stats.aabb) < eps) near.emplace_back(i, j);
+  std::vector<double> gap(near.size(), eps);
+  std::vector<Tally> ct(near.size());
+  ex_.parallel_for(near.size(), [&](std::size_t k) {
+    const auto [i, j] = near[k];
+    gap[k] = min_distance(a_.parts[i], Eigen::Vector3d::Zero(), {&a_.parts[j]}, eps, 0.0, ct[k]);
+  });
+  for (const auto& t : ct) add(t);
+  std::set<std::pair<std::size_t, std::size_t>> contact;
+  for (std::size_t k = 0; k < near.size(); ++k)
+    if (gap[k] < eps) {
+      contact.insert(near[k]);
+      r.contact_graph.emplace_back(a_.parts[near[k].first].id, a_.parts[near[k].second].id);
+    }
+
   std::set<std::pair<std::size_t, std::size_t>> edges;  // (before, after) part indices
-  // Path edges: a part removed later (assembled earlier) whose path meets a part removed in an earlier round must be
+  // Contact edges: two parts of different tiers that touch in the assembled pose (a part resting on another). The
+  // reference's FCL test counts a hit at the first path pose, which is contact itself, so the part removed later
+  // (assembled earlier) is its support: it must be assembled first.
+  for (std::size_t k = 0; k < near.size(); ++k) {
+    const auto [i, j] = near[k];
+    if (gap[k] > kTouching || tier[i] < 0 || tier[j] < 0 || tier[i] == tier[j]) continue;
+    edges.insert(tier[i] > tier[j] ? std::pair{i, j} : std::pair{j, i});
+  }
+  // Path edges: a part removed later (assembled earlier) whose path meets a part removed in an earlier tier must be
   // assembled before it. tandem sweeps the whole path with the allowance-aware check instead of the reference's 5 FCL
   // poses: then every topological order of the graph assembles without collision, which 5 poses cannot promise.
   std::vector<std::pair<std::size_t, std::size_t>> pairs;
   for (std::size_t p = 0; p < n_; ++p)
     for (std::size_t q = 0; q < n_; ++q)
-      if (round[p] > 0 && round[q] >= 0 && round[q] < round[p]) pairs.emplace_back(p, q);
+      if (tier[p] > 0 && tier[q] >= 0 && tier[q] < tier[p]) pairs.emplace_back(p, q);
   std::vector<char> hit(pairs.size(), 0);
   std::vector<Tally> tt(pairs.size());
   ex_.parallel_for(pairs.size(), [&](std::size_t i) {
@@ -453,26 +488,6 @@ void Planner::build_graph(PrecedenceResult& r, const std::vector<int>& round, co
     for (std::size_t w : succ[u]) redundant |= w != v && reach[w][v];
     if (!redundant) reduced.emplace_back(u, v);
   }
-
-  // Contact graph: pairs closer than contact_eps (FCL mesh distance, 0 when touching).
-  const double eps = a_.contact_eps_m;
-  std::vector<std::pair<std::size_t, std::size_t>> near;
-  for (std::size_t i = 0; i < n_; ++i)
-    for (std::size_t j = i + 1; j < n_; ++j)
-      if (aabb_gap(a_.parts[i].stats.aabb, a_.parts[j].stats.aabb) < eps) near.emplace_back(i, j);
-  std::vector<char> touching(near.size(), 0);
-  tt.assign(near.size(), Tally{});
-  ex_.parallel_for(near.size(), [&](std::size_t k) {
-    const auto [i, j] = near[k];
-    touching[k] = min_distance(a_.parts[i], Eigen::Vector3d::Zero(), {&a_.parts[j]}, eps, 0.0, tt[k]) < eps;
-  });
-  for (const auto& t : tt) add(t);
-  std::set<std::pair<std::size_t, std::size_t>> contact;
-  for (std::size_t k = 0; k < near.size(); ++k)
-    if (touching[k]) {
-      contact.insert(near[k]);
-      r.contact_graph.emplace_back(a_.parts[near[k].first].id, a_.parts[near[k].second].id);
-    }
 
   // Contact points of u→v: seeded samples of v's surface projected onto u, kept within contact_eps (SPEC §2.5).
   r.edges.resize(reduced.size());
