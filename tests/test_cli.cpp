@@ -45,6 +45,24 @@ TEST(Cli, ExampleThenPlanLoadWritesReport) {
   EXPECT_FALSE(std::filesystem::exists(dir / "out" / "report.json.tmp"));
 }
 
+// The whole pipeline from the command line: every stage's file, the objective in the report, the plan printed.
+TEST(Cli, PlanPegThroughSequencePrintsThePlan) {
+  TempDir dir;
+  ASSERT_EQ(tandem_cli("example peg --out " + (dir / "peg").string()).code, 0);
+  const CliRun plan = tandem_cli("plan " + (dir / "peg").string() + " --out " + (dir / "out").string() + " --seed 3");
+  ASSERT_EQ(plan.code, 0) << plan.output;
+  for (const char* f : {"report.json", "precedence.json", "grasps.json", "sequence.json"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "out" / f)) << f;
+  const auto sequence = read_json(dir / "out" / "sequence.json");
+  ASSERT_EQ(sequence["status"], "succeeded");
+  ASSERT_EQ(sequence["steps"].size(), 1u);
+  EXPECT_EQ(sequence["steps"][0]["move_part"], "peg");
+  EXPECT_EQ(sequence["steps"][0]["hold_part"], "block");  // the block is placed first and held
+  EXPECT_EQ(read_json(dir / "out" / "report.json")["objective"], sequence["objective"]);
+  EXPECT_THAT(plan.output, HasSubstr("place block first"));
+  EXPECT_THAT(plan.output, HasSubstr("1. insert peg"));
+}
+
 TEST(Cli, PlanBeamReportMatchesSpec) {
   TANDEM_REQUIRE_ASSET(beam, "fabrica/beam");
   TempDir dir;

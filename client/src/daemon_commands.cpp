@@ -114,6 +114,8 @@ int DaemonCommands::run() {
                       static_cast<unsigned long long>(f.size), f.sha256.c_str());
         std::ifstream report(std::filesystem::path(o.out) / "report.json");
         if (report && last.state == idl::JobState::SUCCEEDED) print_part_table(nlohmann::json::parse(report));
+        std::ifstream sequence(std::filesystem::path(o.out) / "sequence.json");
+        if (sequence && last.state == idl::JobState::SUCCEEDED) print_plan(nlohmann::json::parse(sequence));
       }
       return code;
     }

@@ -37,6 +37,8 @@ int run_plan_command(const std::string& dir, const std::string& out, const std::
     return 1;
   }
   tandem::client::print_part_table(report_json(result));
+  if (const auto it = result.documents.find(Stage::Sequence); it != result.documents.end())
+    tandem::client::print_plan(it->second);
   std::printf("wrote %s/report.json\n", out.c_str());
   return 0;
 }
