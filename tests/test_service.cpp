@@ -365,6 +365,22 @@ TEST(Service, CancelDuringTheLongestStage) {
   EXPECT_THAT(fetch.output, HasSubstr("has no artifacts"));
 }
 
+// The crash-test hook must not wedge the daemon: a job paused inside a stage still cancels at once, and the
+// daemon keeps answering.
+TEST(Service, CancelInterruptsTheTestPauseHook) {
+  TempDir dir;
+  ASSERT_EQ(run_tandem("example peg --out " + (dir / "peg").string()).code, 0);
+  Daemon d(dir / "data", test_domain(), 2, {}, {{"TANDEM_TEST_PAUSE_STAGE", "precedence:60"}});
+  Client client(settings_for(d));
+  const std::string job = client.submit(tandem::client::make_request(dir / "peg", {}, client.client_id())).job_id;
+  const JobInfo paused = wait_until(client, job, [](const JobInfo& j) { return j.terminal() || j.stage == "precedence"; });
+  ASSERT_EQ(paused.state, JobState::RUNNING);
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(client.cancel(job).state, JobState::CANCELLED);
+  EXPECT_LE(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+  EXPECT_EQ(Client(settings_for(d)).status(job).state, JobState::CANCELLED);
+}
+
 TEST(Service, SigtermExitsZeroAndTheJobResumesOnRestart) {
   TempDir dir;
   ASSERT_EQ(run_tandem("example stool --out " + (dir / "stool").string()).code, 0);

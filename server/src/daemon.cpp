@@ -120,10 +120,13 @@ class Daemon::JobProgress final : public planner::ProgressSink {
     a_->last_publish = now;
     const JobRecord snapshot = a_->record;
     lock.unlock();
-    std::lock_guard<std::mutex> jobs(d_.jobs_mutex_);  // never a RUNNING sample after a CANCELLED one
-    if (a_->cancelled) return;
-    if (changed) d_.store_->update_state(snapshot);  // the last stage reached survives a crash, for `status`
-    d_.publish(snapshot);
+    {
+      std::lock_guard<std::mutex> jobs(d_.jobs_mutex_);  // never a RUNNING sample after a CANCELLED one
+      if (a_->cancelled) return;
+      if (changed) d_.store_->update_state(snapshot);  // the last stage reached survives a crash, for `status`
+      d_.publish(snapshot);
+    }
+    // Outside jobs_mutex_: cancel, SIGTERM and the heartbeat take it while this job waits.
     if (changed && stage == d_.options_.pause_stage) pause();
   }
 
