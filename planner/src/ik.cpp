@@ -226,11 +226,7 @@ IkResult IkSolver::solve(const Eigen::Isometry3d& target, const JointRef& seed, 
   m.cost->set_target(target);
   std::mt19937_64 rng(rng_seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  auto random_in_bounds = [&] {
-    Eigen::VectorXd v(n);
-    for (int k = 0; k < n; ++k) v[k] = m.bounds.lower[k] + unit(rng) * (m.bounds.upper[k] - m.bounds.lower[k]);
-    return v;
-  };
+  auto random_in_bounds = [&] { return uniform_in(m.bounds, [&] { return unit(rng); }); };
   auto keep_if_better = [&](const std::pair<double, double>& e) {
     if (e.first + e.second < result.position_error + result.rotation_error) {
       result.q = m.q;

@@ -181,65 +181,62 @@ Outcome Checker::check(const Candidate& c, std::uint64_t seed) {
   };
 
   // A 7-joint arm reaches most poses in many ways, and the first IK solution may sweep a link through an obstacle
-  // another one avoids: after a collision (not after "ik"), retry from random configurations. Only t = 0 starts
-  // afresh; later timesteps follow from the previous one, so the move stays a small joint motion.
-  const auto random_start = [&](ArmRole role, std::uint64_t rng) {
-    const JointBounds& b = (role == ArmRole::Move ? move_ik_ : hold_ik_).bounds();
-    precedence::SplitMix r(rng);
-    Eigen::VectorXd q(b.lower.size());
-    for (Eigen::Index k = 0; k < q.size(); ++k) q[k] = b.lower[k] + r.uniform() * (b.upper[k] - b.lower[k]);
-    return q;
-  };
-  const auto start = [&](ArmRole role, int attempt, std::uint64_t rng) {
-    return attempt == 0 ? wc.arm(role).rest : random_start(role, rng);
+  // another one avoids: after a collision (not after "ik" or "retract"), retry from random configurations. Only
+  // t = 0 starts afresh; later timesteps follow from the previous one, so the move stays a small joint motion.
+  // `attempt_once(start, rng)` returns its rejection reason ("" when it kept a grasp); the hits the gripper checks
+  // found are restored before each attempt.
+  const auto with_retries = [&](ArmRole role, std::uint64_t tag, std::vector<char>& hits, const auto& attempt_once) {
+    const std::vector<char> gripper_hits = hits;
+    const JointBounds& bounds = (role == ArmRole::Move ? move_ik_ : hold_ik_).bounds();
+    std::string why;
+    for (int attempt = 0; attempt <= o.collision_retries; ++attempt) {
+      hits = gripper_hits;
+      const std::uint64_t rng = seed ^ (tag + 0x10000 * static_cast<std::uint64_t>(attempt));
+      precedence::SplitMix r(rng ^ 7);
+      const Eigen::VectorXd start = attempt == 0 ? wc.arm(role).rest : uniform_in(bounds, [&] { return r.uniform(); });
+      why = attempt_once(start, rng);
+      if (why.empty() || why == "ik" || why == "retract") break;
+    }
+    return why;
   };
 
-  if (out.hold_reason.empty()) {
-    const std::vector<char> gripper_hits = hold_hits;
-    for (int attempt = 0; attempt <= o.collision_retries; ++attempt) {
-      Grasp g = base_grasp();
-      Eigen::VectorXd q;
-      hold_hits = gripper_hits;
-      const std::uint64_t rng = seed ^ (0x1001 + 0x10000 * static_cast<std::uint64_t>(attempt));
-      out.hold_reason = arm_at(ArmRole::Hold, c.pose, Eigen::Vector3d::Zero(), start(ArmRole::Hold, attempt, rng ^ 7),
-                               rng, q, hold_hits);
-      if (out.hold_reason.empty() && !retract(ArmRole::Hold, q, rng ^ 0x3, g)) out.hold_reason = "retract";
-      if (out.hold_reason.empty()) {
-        g.poses = {c.pose};
-        g.q = {q};
-        g.hold_fix = names(s, hold_hits);
-        g.hold_move = g.hold_fix;
-        out.hold = std::move(g);
-        break;
-      }
-      if (out.hold_reason == "ik" || out.hold_reason == "retract") break;
-    }
-  }
-  if (out.move_reason.empty()) {
-    const std::vector<char> gripper_hits = move_hits;
-    for (int attempt = 0; attempt <= o.collision_retries; ++attempt) {
-      Grasp g = base_grasp();
-      move_hits = gripper_hits;
-      const std::uint64_t rng = seed ^ (0x2000 + 0x10000 * static_cast<std::uint64_t>(attempt));
-      Eigen::VectorXd from = start(ArmRole::Move, attempt, rng ^ 7);
-      for (std::size_t t = 0; t < steps && out.move_reason.empty(); ++t) {
-        const Eigen::Isometry3d pose = translated(c.pose, sp.timesteps[t]);
-        Eigen::VectorXd q;
-        out.move_reason = arm_at(ArmRole::Move, pose, sp.timesteps[t], from, rng + t, q, move_hits);
-        g.poses.push_back(pose);
-        g.q.push_back(q);
-        from = q;
-      }
-      if (out.move_reason.empty() && !retract(ArmRole::Move, g.q.front(), rng ^ 0x100, g)) out.move_reason = "retract";
-      if (out.move_reason.empty()) {
-        g.collide_move = names(s, move_hits);
-        out.move = std::move(g);
-        break;
-      }
-      if (out.move_reason == "ik" || out.move_reason == "retract") break;
-      if (attempt < o.collision_retries) out.move_reason.clear();
-    }
-  }
+  if (out.hold_reason.empty())
+    out.hold_reason =
+        with_retries(ArmRole::Hold, 0x1001, hold_hits, [&](const Eigen::VectorXd& start, std::uint64_t rng) {
+          Grasp g = base_grasp();
+          Eigen::VectorXd q;
+          std::string why = arm_at(ArmRole::Hold, c.pose, Eigen::Vector3d::Zero(), start, rng, q, hold_hits);
+          if (why.empty() && !retract(ArmRole::Hold, q, rng ^ 0x3, g)) why = "retract";
+          if (why.empty()) {
+            g.poses = {c.pose};
+            g.q = {q};
+            g.hold_fix = names(s, hold_hits);
+            g.hold_move = g.hold_fix;
+            out.hold = std::move(g);
+          }
+          return why;
+        });
+  if (out.move_reason.empty())
+    out.move_reason =
+        with_retries(ArmRole::Move, 0x2000, move_hits, [&](const Eigen::VectorXd& start, std::uint64_t rng) {
+          Grasp g = base_grasp();
+          Eigen::VectorXd from = start;
+          std::string why;
+          for (std::size_t t = 0; t < steps && why.empty(); ++t) {
+            const Eigen::Isometry3d pose = translated(c.pose, sp.timesteps[t]);
+            Eigen::VectorXd q;
+            why = arm_at(ArmRole::Move, pose, sp.timesteps[t], from, rng + t, q, move_hits);
+            g.poses.push_back(pose);
+            g.q.push_back(q);
+            from = q;
+          }
+          if (why.empty() && !retract(ArmRole::Move, g.q.front(), rng ^ 0x100, g)) why = "retract";
+          if (why.empty()) {
+            g.collide_move = names(s, move_hits);
+            out.move = std::move(g);
+          }
+          return why;
+        });
   return out;
 }
 

@@ -33,6 +33,15 @@ struct LimitRules {
 /// The model's limits narrowed by `rules`; throws InputError when the rules leave an empty range.
 JointBounds joint_bounds(const RobotModel& model, const LimitRules& rules = {});
 
+/// A joint configuration drawn uniformly within `b` (rad); `unit()` yields uniform doubles in [0, 1), one per joint
+/// in joint order, so the caller's generator decides the stream.
+template <class Unit>
+Eigen::VectorXd uniform_in(const JointBounds& b, Unit&& unit) {
+  Eigen::VectorXd q(b.lower.size());
+  for (Eigen::Index k = 0; k < q.size(); ++k) q[k] = b.lower[k] + unit() * (b.upper[k] - b.lower[k]);
+  return q;
+}
+
 /// IK tolerances and restart schedule.
 struct IkOptions {
   double position_tolerance = 1e-6;  ///< m
