@@ -153,35 +153,36 @@ TriMesh convex_hull(const std::vector<Eigen::Vector3d>& points) {
     out.vertices.emplace_back(p.x(), p.y(), p.z());
   }
 
-  std::vector<char> done(hull.number_of_faces(), 0);
+  std::vector<int> facet_of(hull.number_of_faces(), -1);  // planar facet label of every CGAL triangle
+  int facets = 0;
   for (auto seed : hull.faces()) {
-    if (done[seed.idx()]) continue;
+    if (facet_of[seed.idx()] >= 0) continue;
+    const int id = facets++;
     const auto h0 = hull.halfedge(seed);
     const auto &a = hull.point(hull.source(h0)), &b = hull.point(hull.target(h0)),
                &c = hull.point(hull.target(hull.next(h0)));
     // The planar facet: faces reachable across edges whose far vertex is exactly on the seed's plane.
     std::vector<Hull::Face_index> facet{seed}, stack{seed};
-    done[seed.idx()] = 1;
+    facet_of[seed.idx()] = id;
     while (!stack.empty()) {
       const auto f = stack.back();
       stack.pop_back();
       for (auto h : halfedges_around_face(hull.halfedge(f), hull)) {
         const auto g = hull.face(hull.opposite(h));
-        if (done[g.idx()]) continue;
+        if (facet_of[g.idx()] >= 0) continue;
         const auto far = hull.target(hull.next(hull.opposite(h)));
         if (!CGAL::coplanar(a, b, c, hull.point(far))) continue;
-        done[g.idx()] = 1;
+        facet_of[g.idx()] = id;
         facet.push_back(g);
         stack.push_back(g);
       }
     }
     // Its boundary loop, counter-clockwise seen from outside.
-    std::vector<char> in(hull.number_of_faces(), 0);
-    for (auto f : facet) in[f.idx()] = 1;
     std::map<int, int> next;  // boundary edge source → target, canonical indices
     for (auto f : facet)
       for (auto h : halfedges_around_face(hull.halfedge(f), hull))
-        if (!in[hull.face(hull.opposite(h)).idx()]) next[index[hull.source(h).idx()]] = index[hull.target(h).idx()];
+        if (facet_of[hull.face(hull.opposite(h)).idx()] != id)
+          next[index[hull.source(h).idx()]] = index[hull.target(h).idx()];
     std::vector<int> ring{next.begin()->first};
     while (ring.size() < next.size()) ring.push_back(next.at(ring.back()));
     const auto point = [&](int i) {
