@@ -345,8 +345,7 @@ TEST(Service, CancelDuringTheLongestStage) {
   ASSERT_EQ(run_tandem("example stool --out " + (dir / "stool").string()).code, 0);
   Daemon d(dir / "data", test_domain());
   Client client(settings_for(d));
-  const std::string job =
-      client.submit(tandem::client::make_request(dir / "stool", {}, client.client_id())).job_id;
+  const std::string job = submit_stool(client, dir, 0);
   const JobInfo running = wait_until(client, job, [](const JobInfo& j) {
     return j.terminal() || (j.state == JobState::RUNNING && j.stage == "grasps");
   });
@@ -388,7 +387,7 @@ TEST(Service, SigtermExitsZeroAndTheJobResumesOnRestart) {
   {
     Daemon d(dir / "data", test_domain());
     Client client(settings_for(d));
-    job = client.submit(tandem::client::make_request(dir / "stool", {}, client.client_id())).job_id;
+    job = submit_stool(client, dir, 0);
     wait_until(client, job, [](const JobInfo& j) { return j.terminal() || j.stage == "precedence"; });
     EXPECT_EQ(d.terminate(), 0);
   }
