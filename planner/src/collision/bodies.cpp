@@ -1,9 +1,13 @@
 #include "tandem/planner/collision/bodies.h"
 
 #include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/detail/gjk_solver_libccd.h>
+#include <fcl/narrowphase/detail/traversal/collision/mesh_shape_collision_traversal_node.h>
+#include <fcl/narrowphase/detail/traversal/collision_node.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace tandem::planner::collision {
 
@@ -20,6 +24,11 @@ ConvexBody make_convex(const TriMesh& mesh) {
     if (n.norm() < 1e-15) continue;
     b.normals.push_back(n.normalized());
     b.offsets.push_back(b.normals.back().dot(mesh.vertices[f[0]]));
+  }
+  for (const auto& n : b.normals) {
+    double top = -std::numeric_limits<double>::infinity();
+    for (const auto& v : mesh.vertices) top = std::max(top, n.dot(v));
+    b.support.push_back(top);
   }
   auto convex = std::make_shared<fcl::Convexd>(verts, static_cast<int>(mesh.faces.size()), faces);
   convex->computeLocalAABB();
@@ -66,7 +75,7 @@ bool touches_box(const Placed& p, const Aabb& box) {
     // Lowest projection of the box onto n: its corner most against n.
     const Eigen::Vector3d corner((n.x() > 0 ? box.min.x() : box.max.x()), (n.y() > 0 ? box.min.y() : box.max.y()),
                                  (n.z() > 0 ? box.min.z() : box.max.z()));
-    if (n.dot(corner) > p.body->offsets[i] + n.dot(t)) return false;
+    if (n.dot(corner) > p.body->support[i] + n.dot(t)) return false;
   }
   return true;
 }
@@ -106,12 +115,64 @@ bool touches_part(const Placed& a, const Part& part, const Eigen::Vector3d& offs
   return touches_mesh(a, *part.bvh, pose, part_box, tally);
 }
 
+namespace {
+
+using Solver = fcl::detail::GJKSolver_libccd<double>;
+
+// FCL's convex-vs-mesh traversal with a separating-plane test in front of each leaf's GJK call. A body near a finely
+// tessellated part (gamepad's 52k-triangle joysticks) reaches thousands of leaves per query whose bounding boxes
+// overlap it; nearly all lie beyond one of the body's face planes, or have the whole body beyond their own plane,
+// which a few dot products show. Only triangles separated by more than kCull are skipped, well clear of GJK's 1e-6 m
+// collision tolerance, so every answer is GJK's own.
+class CulledNode : public fcl::detail::MeshShapeCollisionTraversalNodeOBBRSS<fcl::Convexd, Solver> {
+ public:
+  static constexpr double kCull = 1e-5;
+  const ConvexBody* body = nullptr;
+  Eigen::Matrix3d rotation;     // mesh frame -> body frame
+  Eigen::Vector3d translation;  // mesh frame -> body frame
+
+  void leafTesting(int b1, int b2) const override {
+    const fcl::Triangle& tri = this->tri_indices[this->model1->getBV(b1).primitiveId()];
+    const Eigen::Vector3d v0 = rotation * this->vertices[tri[0]] + translation;
+    const Eigen::Vector3d v1 = rotation * this->vertices[tri[1]] + translation;
+    const Eigen::Vector3d v2 = rotation * this->vertices[tri[2]] + translation;
+    for (std::size_t i = 0; i < body->normals.size(); ++i) {
+      const Eigen::Vector3d& n = body->normals[i];
+      if (std::min({n.dot(v0), n.dot(v1), n.dot(v2)}) > body->support[i] + kCull) return;
+    }
+    const Eigen::Vector3d fn = (v1 - v0).cross(v2 - v0);
+    const double len = fn.norm();
+    if (len > 0.0) {
+      const Eigen::Vector3d n = fn / len;
+      const double d = n.dot(v0);
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (const auto& p : body->vertices) {
+        const double s = n.dot(p) - d;
+        lo = std::min(lo, s);
+        hi = std::max(hi, s);
+      }
+      if (lo > kCull || hi < -kCull) return;
+    }
+    MeshShapeCollisionTraversalNodeOBBRSS::leafTesting(b1, b2);
+  }
+};
+
+}  // namespace
+
 bool touches_mesh(const Placed& a, const Bvh& mesh, const Eigen::Isometry3d& pose, const Aabb& mesh_box, Tally& tally) {
   if (!a.box.overlaps(mesh_box)) return false;
   ++tally.collision_queries;
   fcl::CollisionRequestd request;
   fcl::CollisionResultd result;
-  fcl::collide(a.body->shape.get(), a.pose, &mesh, pose, request, result);
+  Solver solver;
+  solver.collision_tolerance = request.gjk_tolerance;
+  CulledNode node;
+  fcl::detail::initialize(node, mesh, pose, *a.body->shape, a.pose, &solver, request, result);
+  node.body = a.body;
+  const Eigen::Isometry3d mesh_to_body = a.pose.inverse() * pose;
+  node.rotation = mesh_to_body.linear();
+  node.translation = mesh_to_body.translation();
+  fcl::detail::collide(&node);
   return result.isCollision();
 }
 

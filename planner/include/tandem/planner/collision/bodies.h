@@ -21,6 +21,9 @@ struct ConvexBody {
   std::vector<Eigen::Vector3d> vertices;
   std::vector<Eigen::Vector3d> normals;  ///< unit outward face normals
   std::vector<double> offsets;           ///< normals[i]·x ≤ offsets[i] inside
+  /// max over vertices of normals[i]·v: the planes that bound the vertices' hull, which FCL's GJK collides. They
+  /// differ from `offsets` where buffering left the piece slightly non-convex; separating tests use these.
+  std::vector<double> support;
 };
 ConvexBody make_convex(const TriMesh& mesh);
 /// Every vertex pushed `buffer` m along its angle-weighted vertex normal (SPEC 1.5, the reference's buffering: any
@@ -49,8 +52,9 @@ struct Tally {
   }
 };
 
-/// Convex body vs axis-aligned box (solid): separating axes of the box and of the body's faces. Edge–edge axes are
-/// left out, so a body that misses a box edge-on by a hair may count as touching it (conservative).
+/// Convex body vs axis-aligned box (solid): separating axes of the box and of the body's faces, each face's plane
+/// moved out to the body's farthest vertex (`support`). Edge–edge axes are left out, so a body that misses a box
+/// edge-on by a hair may count as touching it (conservative).
 bool touches_box(const Placed& p, const Aabb& box);
 /// Convex vs convex (boxes first, then GJK).
 bool touches(const Placed& a, const Placed& b, Tally& tally);
@@ -61,7 +65,8 @@ bool touches(const Placed& a, const Placed& b, Tally& tally);
 bool touches_part(const Placed& a, const Part& part, const Eigen::Vector3d& offset, const Aabb& part_box, Tally& tally);
 /// True when some of `vertices`, translated by `offset`, lies inside `a` deeper than 1e-7 m.
 bool holds_vertex(const Placed& a, const std::vector<Eigen::Vector3d>& vertices, const Eigen::Vector3d& offset);
-/// Convex vs a mesh BVH placed at the world pose `pose`; `mesh_box` is the mesh's world box there.
+/// Convex vs a mesh BVH placed at the world pose `pose`; `mesh_box` is the mesh's world box there. FCL's traversal and
+/// GJK, with leaves that a face plane of the body or the triangle's own plane separates skipped before GJK.
 bool touches_mesh(const Placed& a, const Bvh& mesh, const Eigen::Isometry3d& pose, const Aabb& mesh_box, Tally& tally);
 /// Mesh vs mesh, both placed in the world, boxes first. Surface BVHs: a mesh wholly inside the other does not touch.
 bool meshes_touch(const Bvh& a, const Eigen::Isometry3d& pose_a, const Aabb& box_a, const Bvh& b,
