@@ -489,6 +489,24 @@ TEST_P(MotionShared, JoinedWithinLimitsCollisionFreeInsertedDeterministic) {
 INSTANTIATE_TEST_SUITE_P(Fabrica, MotionShared, ::testing::ValuesIn(kAssemblies),
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
+// The generated examples, which need no shared assets, through the same battery. The bracket's angle is flush with
+// the plate faces the hold fingers clamp: it slides past those fingers on its way in, and once failed motion as
+// "held-other-arm" because the standing gripper was tested closed to zero clearance.
+class MotionExample : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(MotionExample, JoinedWithinLimitsCollisionFreeInserted) {
+  tandem::test::TempDir dir;
+  const Inputs in = example_inputs(GetParam(), dir);
+  const PickupScene pickup = pickup_for(in);
+  ThreadPoolExecutor ex(2);
+  const MotionResult r = plan(in, pickup, ex);
+  ASSERT_EQ(r.status, Status::Succeeded) << r.message;
+  check_all(in, pickup, r);
+}
+
+INSTANTIATE_TEST_SUITE_P(Examples, MotionExample, ::testing::Values("peg", "bracket"),
+                         [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
+
 // The hold arm takes the part the move arm has just inserted, then the move arm lets go.
 TEST(Motion, HandoverTakesThePartTheMoveArmHolds) {
   // plumbers_block reaches the paper's f1 4 / f2 2 only through a handover (SPEC 3.7): its plan has one.
@@ -572,7 +590,7 @@ TEST(Motion, AMotionNotFoundFailsNamingTheTask) {
   ASSERT_EQ(r.status, Status::Failed);
   ASSERT_TRUE(r.failure);
   EXPECT_THAT(r.message, HasSubstr("RRT-Connect found no path within")) << r.message;
-  EXPECT_THAT(r.message, HasSubstr("step " + std::to_string(r.failure->step)));
+  EXPECT_THAT(r.message, HasSubstr("step " + std::to_string(r.failure->step + 1)));
   EXPECT_THAT(r.message, HasSubstr(std::string(to_string(r.failure->arm)) + " arm"));
   EXPECT_EQ(r.failure->start.size(), 7);
   EXPECT_EQ(r.failure->goal.size(), 7);

@@ -245,7 +245,7 @@ TEST(SimVerification, DocumentRoundTripsExactly) {
   EXPECT_EQ(back.tasks[0].payload_kg, v.tasks[0].payload_kg);
   ASSERT_EQ(back.failures().size(), 2u);
   EXPECT_EQ(back.failures()[0].rfind("task 1 (move arm, transfer): torque", 0), 0u) << back.failures()[0];
-  EXPECT_EQ(back.failures()[1].rfind("step 0: part 'b'", 0), 0u) << back.failures()[1];
+  EXPECT_EQ(back.failures()[1].rfind("step 1: part 'b'", 0), 0u) << back.failures()[1];
 }
 
 TEST(SimVerification, MalformedDocumentsAreRefusedNamingTheField) {

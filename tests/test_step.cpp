@@ -283,8 +283,7 @@ TEST(StepInput, LoadIsTheSameForOneAndTwoWorkers) {
 TEST(StepInput, CliPlansAStepFileEndToEnd) {
   TempDir d;
   write_round_peg(d / "peg.step");
-  const auto run = tandem::test::run_tandem("plan " + (d / "peg.step").string() + " --out " + (d / "out").string() +
-                                            " --stages sequence");
+  const auto run = tandem::test::run_tandem("plan " + (d / "peg.step").string() + " --out " + (d / "out").string());
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_THAT(run.output, HasSubstr("round_peg"));
   EXPECT_THAT(run.output, HasSubstr("insert round_peg"));
@@ -295,6 +294,9 @@ TEST(StepInput, CliPlansAStepFileEndToEnd) {
   EXPECT_EQ(report["parts"][1]["object"], "round peg");
   EXPECT_EQ(report["parts"][1]["file_unit"], "millimetre");
   EXPECT_TRUE(fs::exists(d / "out" / "sequence.json"));
+  // Every stage, through the motions and their verification.
+  EXPECT_EQ(tandem::test::read_json(d / "out" / "motion.json")["status"], "succeeded");
+  EXPECT_EQ(tandem::test::read_json(d / "out" / "verification.json")["verdict"], "pass");
 }
 
 TEST(StepInput, SubmitSendsTheStepFileAndItsSettings) {

@@ -134,10 +134,9 @@ const char* const kPageState = R"js(({
   title: document.title
 }))js";
 
-// Plans of two examples through every registered stage: the peg (2 parts, 1 step), which the pipeline carries
-// through motion and verify, and the bracket (4 parts, 3 steps: the slider has somewhere to go), whose motion stage
-// may end failed; either way its folder is a plan to show. ctest's viewer_plan fixture made them
-// ($TANDEM_VIEWER_PLANS), else they are made here. One browser for the suite.
+// Plans of two examples through every registered stage: the peg (2 parts, 1 step) and the bracket (4 parts,
+// 3 steps: the slider has somewhere to go). A plan whose motion stage ended failed would still be a folder to show.
+// ctest's viewer_plan fixture made them ($TANDEM_VIEWER_PLANS), else they are made here. One browser for the suite.
 class ViewerPage : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {

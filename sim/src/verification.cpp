@@ -87,7 +87,7 @@ std::vector<std::string> Verification::failures() const {
   for (const auto& t : tasks)
     if (!t.pass) out.push_back("task " + std::to_string(t.index) + " (" + t.arm + " arm, " + t.kind + "): " + t.reason);
   for (std::size_t i = 0; i < steps.size(); ++i)
-    if (!steps[i].stable) out.push_back("step " + std::to_string(i) + ": " + steps[i].reason);
+    if (!steps[i].stable) out.push_back("step " + std::to_string(i + 1) + ": " + steps[i].reason);  // 1-based, as printed
   return out;
 }
 

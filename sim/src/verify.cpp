@@ -93,7 +93,7 @@ json verify_summary(const json& doc) {
   for (const auto& s : doc.at("steps")) {
     if (s.at("stable").get<bool>()) continue;
     ++unstable;
-    failing.push_back("step " + std::to_string(s.at("index").get<std::size_t>()) + ": " +
+    failing.push_back("step " + std::to_string(s.at("index").get<std::size_t>() + 1) + ": " +
                       s.at("reason").get<std::string>());
   }
   const std::string verdict = doc.at("verdict").get<std::string>();

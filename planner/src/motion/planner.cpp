@@ -32,7 +32,8 @@ std::string joints_text(const Eigen::VectorXd& q) {
 }
 
 std::string describe(const MotionFailure& f) {
-  std::string s = "step " + std::to_string(f.step) + ", " + to_string(f.arm) + " arm, " + to_string(f.kind);
+  // Steps are counted from 1 in messages, as the printed plan numbers them; files keep the 0-based index.
+  std::string s = "step " + std::to_string(f.step + 1) + ", " + to_string(f.arm) + " arm, " + to_string(f.kind);
   if (!f.part.empty()) s += " of part " + f.part;
   return s + ": " + f.reason + "; start " + joints_text(f.start) + ", goal " + joints_text(f.goal);
 }

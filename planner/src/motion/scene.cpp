@@ -104,12 +104,28 @@ Checker::Checker(const World& world, const Frozen& frozen)
   const ArmBodies& ob = world.arms[static_cast<int>(other_role)];
   other_gripper_ = gripper_bodies(other.gripper, frozen.other_opening, wc.buffers);
   const Eigen::Isometry3d other_grip = other.gripper_pose_at(frozen.other_q);
-  other_plain_ = place_arm(other, ob.plain, ob.link, frozen.other_q);
-  other_buffered_ = place_arm(other, ob.buffered, ob.link, frozen.other_q);
-  for (const auto& p : place_all(other_gripper_.plain, other_grip)) other_plain_.push_back(p);
-  for (const auto& p : place_all(other_gripper_.buffered, other_grip)) other_buffered_.push_back(p);
-  other_plain_box_ = union_box(other_plain_);
-  other_buffered_box_ = union_box(other_buffered_);
+  auto place_other = [&](const GripperBodies& g, bool buffered) {
+    std::vector<Placed> out = place_arm(other, buffered ? ob.buffered : ob.plain, ob.link, frozen.other_q);
+    for (const auto& p : place_all(buffered ? g.buffered : g.plain, other_grip)) out.push_back(p);
+    return out;
+  };
+  other_plain_ = place_other(other_gripper_, false);
+  other_buffered_ = place_other(other_gripper_, true);
+  // Against this arm's part the other gripper opens by closed_slack_ratio (see MotionOptions).
+  const double slack_ratio =
+      std::min(frozen.other_opening + world.options.closed_slack_ratio, other.gripper.max_ratio());
+  other_gripper_vs_parts_ = gripper_bodies(other.gripper, slack_ratio, wc.buffers);
+  other_vs_part_plain_ = place_other(other_gripper_vs_parts_, false);
+  other_vs_part_buffered_ = place_other(other_gripper_vs_parts_, true);
+  // One early-out box per buffering around both sets.
+  for (const auto* set : {&other_plain_, &other_vs_part_plain_}) {
+    other_plain_box_.extend(union_box(*set).min);
+    other_plain_box_.extend(union_box(*set).max);
+  }
+  for (const auto* set : {&other_buffered_, &other_vs_part_buffered_}) {
+    other_buffered_box_.extend(union_box(*set).min);
+    other_buffered_box_.extend(union_box(*set).max);
+  }
   for (const auto& [part, pose] : frozen.still) {
     const SceneMesh& m = world.parts[part];
     still_.push_back({part, pose, transformed_box(m.box, pose), transformed_box(m.buffered_box, pose)});
@@ -177,7 +193,7 @@ Hit Checker::check(const JointRef& q, bool buffered, Allow allow) {
   for (const auto& g : grip_buffered)
     if (against_other(g)) return {"gripper-other-arm"};
   if (held && held_box.overlaps(other_box))
-    for (const auto& o : other)
+    for (const auto& o : buffered ? other_vs_part_buffered_ : other_vs_part_plain_)
       if (touches_mesh(o, *held_mesh->plain, held_pose, held_box, tally)) return {"held-other-arm"};
 
   // Still parts and the fixture: arm buffered vs buffered, gripper as it is vs buffered, held part vs buffered.

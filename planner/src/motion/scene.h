@@ -104,9 +104,11 @@ class Checker {
   Frozen frozen_;
   const Arm& arm_;
   const ArmBodies& bodies_;
-  GripperBodies gripper_, other_gripper_;
+  GripperBodies gripper_, other_gripper_, other_gripper_vs_parts_;
   std::vector<Placed> other_plain_, other_buffered_;
   Aabb other_plain_box_, other_buffered_box_;
+  /// The other arm as this arm's held part meets it: its gripper opened by MotionOptions::closed_slack_ratio.
+  std::vector<Placed> other_vs_part_plain_, other_vs_part_buffered_;
   std::vector<Still> still_;
   Aabb fixture_box_, fixture_buffered_box_;
   ChainPoses poses_;

@@ -49,6 +49,10 @@ struct MotionOptions {
   double cartesian_speed_m_s = 0.05;  ///< speed cap of the other Cartesian segments (lifts, approaches, retracts)
   double gripper_speed_m_s = 0.05;    ///< change of the finger gap per second
   double max_joint_jump_rad = 0.25;   ///< largest joint change between consecutive Cartesian IK waypoints
+  /// The standing arm's gripper is tested against the moving arm's part this much more open (opening ratio; 0.4 mm
+  /// per Panda finger): closed on its part, its pads lie on that part's faces, and a part flush with those faces
+  /// (the bracket's angle on its plate) meets them at zero depth without entering them.
+  double closed_slack_ratio = 0.01;
   /// Acceleration limits per joint, rad/s²; empty: the Franka datasheet values for a 7-joint Panda, else 5 rad/s².
   Eigen::VectorXd acceleration_limits;
   /// Fraction of the URDF velocity limits used: a time-optimal profile rides its limits, and the 5 % left is the
