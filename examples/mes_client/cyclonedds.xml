@@ -2,7 +2,7 @@
 <!-- Cyclone DDS configuration of a tandemd client on the daemon's machine (README "DDS interface"). tandemd
      (server/tandem_dds_profiles.xml) listens on 127.0.0.1 only and never uses multicast, so a foreign participant
      must do the same: the loopback interface, no multicast, unicast discovery to 127.0.0.1. tandemd probes
-     participant indices 0-15 on 127.0.0.1 (maxInitialPeersRange 16); the same range here lets each side find the
+     participant indices 0-31 on 127.0.0.1 (maxInitialPeersRange 32); the same range here lets each side find the
      other whichever started first. Fast DDS's shared-memory transport is its own: Cyclone talks to it over UDP. -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">
@@ -14,7 +14,7 @@
     </General>
     <Discovery>
       <ParticipantIndex>auto</ParticipantIndex>
-      <MaxAutoParticipantIndex>15</MaxAutoParticipantIndex>
+      <MaxAutoParticipantIndex>31</MaxAutoParticipantIndex>
       <Peers>
         <Peer address="127.0.0.1"/>
       </Peers>
