@@ -211,7 +211,8 @@ std::string table1_markdown(const std::vector<Row>& rows) {
         if (names[i] == kPaperStages[k]) md << ' ' << (row.paper ? format("%.1f", row.paper->seconds[k]) : "—") << " |";
     }
     const bool ok = row.status == Status::Succeeded;
-    md << ' ' << (ok ? format("%.2f", row.total_s) : "—") << " | "
+    // A run that ended early still took this long: the time to its verdict, marked with the verdict.
+    md << ' ' << format("%.2f", row.total_s) << (ok ? "" : " (" + std::string(to_string(row.status)) + ")") << " | "
        << (row.paper ? format("%.1f", row.paper->total_s) : "—") << " | "
        << (ok && row.paper ? format("%.1f×", row.paper->total_s / row.total_s) : "—") << " | "
        << (row.paper ? format("%.1f", kTargetFraction * row.paper->total_s) : "—") << " | "
@@ -480,7 +481,7 @@ int main(int argc, char** argv) {
      << "### Table 1: planning seconds per stage (tandem beside the paper)\n\n"
      << "total: wall time of the whole run (load and verify included; the paper has neither). target: total ≤ 1/10 "
         "of the paper's total. A stage that did not succeed shows its status (and its seconds); later stages did not "
-        "run (—).\n\n"
+        "run (—), and the total is the time to that verdict.\n\n"
      << table1_markdown(rows) << "\n"
      << "### Table 2: objectives, optimal / random (tandem beside the paper)\n\n"
      << "f1 supportive holds ↑, f2 hold grasps taken ↓, f3 move torque ↓ (cm), f4 hold quality ↑; random: mean of "
