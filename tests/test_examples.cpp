@@ -43,6 +43,24 @@ INSTANTIATE_TEST_SUITE_P(Builtin, ExampleAssembly,
                                            std::pair{"stool", std::size_t{6}}, std::pair{"clips", std::size_t{7}}),
                          [](const auto& info) { return info.param.first; });
 
+// An example is the same bytes whichever process writes it. The clips base is a CGAL union, whose output order
+// followed the heap layout: this test binary once wrote other bytes than `tandem example clips`, and the two planned
+// differently.
+TEST_P(ExampleAssembly, SameBytesHereAsFromTheCli) {
+  const auto [name, parts] = GetParam();
+  tandem::test::TempDir dir;
+  tandem::fixture::write_example(make_example(name), dir / "here");
+  const auto run = tandem::test::run_tandem("example " + name + " --out " + (dir / "cli").string());
+  ASSERT_EQ(run.code, 0) << run.output;
+  std::size_t files = 0;
+  for (const auto& f : std::filesystem::directory_iterator(dir / "here")) {
+    ++files;
+    EXPECT_EQ(tandem::test::read_text(f.path()), tandem::test::read_text(dir / "cli" / f.path().filename()))
+        << f.path().filename();
+  }
+  EXPECT_EQ(files, parts + 1);  // the meshes and assembly.json
+}
+
 TEST(ExampleAssembly, WrittenAsBinaryStlLoadsTheSame) {
   tandem::test::TempDir dir;
   const Example ex = make_example("bracket");

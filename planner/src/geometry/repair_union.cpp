@@ -7,6 +7,10 @@
 #include <CGAL/Polygon_mesh_processing/polygon_mesh_to_polygon_soup.h>
 #include <CGAL/Surface_mesh.h>
 
+#include <algorithm>
+#include <array>
+#include <numeric>
+
 namespace tandem::planner {
 namespace {
 
@@ -53,12 +57,32 @@ bool unite_closed_meshes(const std::vector<TriMesh>& pieces, TriMesh& out, std::
   std::vector<EK::Point_3> points;
   std::vector<std::vector<std::size_t>> polygons;
   PMP::polygon_mesh_to_polygon_soup(level[0], points, polygons);
-  out = {};
-  out.vertices.reserve(points.size());
+  // Corefinement's output order depends on the process's heap layout (the same triangles, in another order, from
+  // another process: a test binary's clips example differed from the CLI's). Vertices sorted by position and faces
+  // by their vertices make the mesh the same bytes in any process.
+  std::vector<Eigen::Vector3d> coords;
+  coords.reserve(points.size());
   for (const auto& p : points)
-    out.vertices.emplace_back(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z()));
-  for (const auto& f : polygons)
-    out.faces.push_back({static_cast<int>(f[0]), static_cast<int>(f[1]), static_cast<int>(f[2])});
+    coords.emplace_back(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z()));
+  std::vector<int> order(coords.size());
+  std::iota(order.begin(), order.end(), 0);
+  const auto less = [&](int a, int b) {
+    return std::lexicographical_compare(coords[a].data(), coords[a].data() + 3, coords[b].data(), coords[b].data() + 3);
+  };
+  std::sort(order.begin(), order.end(), less);
+  std::vector<int> rank(coords.size());
+  out = {};
+  out.vertices.reserve(coords.size());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    rank[order[i]] = static_cast<int>(i);
+    out.vertices.push_back(coords[order[i]]);
+  }
+  for (const auto& f : polygons) {
+    std::array<int, 3> t{rank[f[0]], rank[f[1]], rank[f[2]]};
+    std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // same orientation, lowest first
+    out.faces.push_back(t);
+  }
+  std::sort(out.faces.begin(), out.faces.end());
   return true;
 }
 
