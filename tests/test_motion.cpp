@@ -491,7 +491,8 @@ INSTANTIATE_TEST_SUITE_P(Fabrica, MotionShared, ::testing::ValuesIn(kAssemblies)
 
 // The generated examples, which need no shared assets, through the same battery. The bracket's angle is flush with
 // the plate faces the hold fingers clamp: it slides past those fingers on its way in, and once failed motion as
-// "held-other-arm" because the standing gripper was tested closed to zero clearance.
+// "held-other-arm" because the standing gripper was tested closed to zero clearance. Clips' last transit once moved
+// link 5 into link 7, a pair the motion check skipped because its buffered pieces touch at rest.
 class MotionExample : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(MotionExample, JoinedWithinLimitsCollisionFreeInserted) {
@@ -504,7 +505,7 @@ TEST_P(MotionExample, JoinedWithinLimitsCollisionFreeInserted) {
   check_all(in, pickup, r);
 }
 
-INSTANTIATE_TEST_SUITE_P(Examples, MotionExample, ::testing::Values("peg", "bracket"),
+INSTANTIATE_TEST_SUITE_P(Examples, MotionExample, ::testing::Values("peg", "bracket", "clips"),
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
 // The hold arm takes the part the move arm has just inserted, then the move arm lets go.

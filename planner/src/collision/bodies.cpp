@@ -252,6 +252,17 @@ bool self_collides(const ArmBodies& arm, const std::vector<Placed>& links, Tally
   return false;
 }
 
+bool self_collides_plain(const ArmBodies& arm, const std::vector<Placed>& links, Tally& tally) {
+  if (arm.self_pairs_plain.empty()) return false;
+  std::vector<const Placed*> by_piece(arm.plain.size(), nullptr);
+  for (const auto& p : links) by_piece[p.tag] = &p;
+  for (const auto& [i, j] : arm.self_pairs_plain)
+    if (by_piece[i] && by_piece[j] &&
+        touches(place(arm.plain[i], by_piece[i]->pose, i), place(arm.plain[j], by_piece[j]->pose, j), tally))
+      return true;
+  return false;
+}
+
 bool arm_touches_gripper(const ArmBodies& arm, const std::vector<Placed>& links, const std::vector<Placed>& gripper,
                          const std::vector<PieceKind>& kinds, Tally& tally) {
   for (const auto& l : links) {
@@ -292,10 +303,15 @@ ArmBodies arm_bodies(const Arm& arm, const CollisionBuffers& buffers) {
   // collisions: the reference lists such pairs by hand, this finds them.
   Tally tally;
   const auto rest = place_arm(arm, a.buffered, a.link, arm.rest);
+  const auto rest_plain = place_arm(arm, a.plain, a.link, arm.rest);
   for (std::size_t i = 0; i < rest.size(); ++i)
-    for (std::size_t j = i + 1; j < rest.size(); ++j)
-      if (std::abs(a.joint[i] - a.joint[j]) > 1 && !touches(rest[i], rest[j], tally))
+    for (std::size_t j = i + 1; j < rest.size(); ++j) {
+      if (std::abs(a.joint[i] - a.joint[j]) <= 1) continue;
+      if (!touches(rest[i], rest[j], tally))
         a.self_pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
+      else if (!touches(rest_plain[i], rest_plain[j], tally))
+        a.self_pairs_plain.emplace_back(static_cast<int>(i), static_cast<int>(j));
+    }
   const GripperBodies g = gripper_bodies(arm.gripper, kOpenRatioRest, buffers);
   const auto grip = place_all(g.plain, arm.gripper_pose_at(arm.rest));
   const int eef_joint = arm.robot->dof() - 1;

@@ -154,7 +154,7 @@ Hit Checker::check(const JointRef& q, bool buffered, Allow allow) {
   const std::vector<Placed> links = without_base(bodies_, all_links);
   if (any_below(links, world_.arm_ground)) return {"arm-table"};
   if (leaves_workspace(links, arm_.workspace)) return {"arm-workspace"};
-  if (self_collides(bodies_, links, tally)) return {"arm-self"};
+  if (self_collides(bodies_, links, tally) || self_collides_plain(bodies_, links, tally)) return {"arm-self"};
   const Eigen::Isometry3d grip = arm_.gripper_pose(poses_.tip);
   const std::vector<Placed> grip_plain = place_all(gripper_.plain, grip);
   const std::vector<Placed> grip_buffered = buffered ? place_all(gripper_.buffered, grip) : grip_plain;

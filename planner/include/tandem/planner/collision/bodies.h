@@ -97,6 +97,9 @@ struct ArmBodies {
   std::vector<int> joint;  ///< the link's joint index (−1: base link, ignored against obstacles)
   /// Piece pairs tested for self-collision: links not adjacent in the chain and apart at the rest configuration.
   std::vector<std::pair<int, int>> self_pairs;
+  /// Pairs that touch at rest only as buffered pieces: the motion stage tests them unbuffered (a buffered test would
+  /// reject the rest configuration itself).
+  std::vector<std::pair<int, int>> self_pairs_plain;
   std::vector<char> gripper_check;  ///< per piece: tested against the gripper (not the EEF link, not at rest contact)
 };
 ArmBodies arm_bodies(const Arm& arm, const CollisionBuffers& buffers);
@@ -112,6 +115,9 @@ std::vector<Placed> without_base(const ArmBodies& arm, std::vector<Placed> links
 /// Arm self-collision: a pair of ArmBodies::self_pairs that touches. `links` are placed pieces tagged with their
 /// piece index (missing pieces are skipped).
 bool self_collides(const ArmBodies& arm, const std::vector<Placed>& links, Tally& tally);
+/// A pair of ArmBodies::self_pairs_plain that touches, the unbuffered pieces placed where `links` (buffered or not)
+/// are.
+bool self_collides_plain(const ArmBodies& arm, const std::vector<Placed>& links, Tally& tally);
 /// An arm piece flagged in ArmBodies::gripper_check touching a gripper piece other than the F/T sensor.
 bool arm_touches_gripper(const ArmBodies& arm, const std::vector<Placed>& links, const std::vector<Placed>& gripper,
                          const std::vector<PieceKind>& kinds, Tally& tally);
