@@ -244,23 +244,32 @@ std::vector<Placed> without_base(const ArmBodies& arm, std::vector<Placed> links
   return links;
 }
 
-bool self_collides(const ArmBodies& arm, const std::vector<Placed>& links, Tally& tally) {
+namespace {
+
+// A pair of `pairs` whose pieces touch, among the placed `links` (tagged with their piece index; missing ones are
+// skipped). `bodies`, when given, stands in for the placed pieces' bodies at the same poses.
+bool pairs_touch(const ArmBodies& arm, const std::vector<std::pair<int, int>>& pairs, const std::vector<Placed>& links,
+                 const std::vector<ConvexBody>* bodies, Tally& tally) {
+  if (pairs.empty()) return false;
   std::vector<const Placed*> by_piece(arm.plain.size(), nullptr);
   for (const auto& p : links) by_piece[p.tag] = &p;
-  for (const auto& [i, j] : arm.self_pairs)
-    if (by_piece[i] && by_piece[j] && touches(*by_piece[i], *by_piece[j], tally)) return true;
+  for (const auto& [i, j] : pairs) {
+    if (!by_piece[i] || !by_piece[j]) continue;
+    if (bodies ? touches(place((*bodies)[i], by_piece[i]->pose, i), place((*bodies)[j], by_piece[j]->pose, j), tally)
+               : touches(*by_piece[i], *by_piece[j], tally))
+      return true;
+  }
   return false;
 }
 
+}  // namespace
+
+bool self_collides(const ArmBodies& arm, const std::vector<Placed>& links, Tally& tally) {
+  return pairs_touch(arm, arm.self_pairs, links, nullptr, tally);
+}
+
 bool self_collides_plain(const ArmBodies& arm, const std::vector<Placed>& links, Tally& tally) {
-  if (arm.self_pairs_plain.empty()) return false;
-  std::vector<const Placed*> by_piece(arm.plain.size(), nullptr);
-  for (const auto& p : links) by_piece[p.tag] = &p;
-  for (const auto& [i, j] : arm.self_pairs_plain)
-    if (by_piece[i] && by_piece[j] &&
-        touches(place(arm.plain[i], by_piece[i]->pose, i), place(arm.plain[j], by_piece[j]->pose, j), tally))
-      return true;
-  return false;
+  return pairs_touch(arm, arm.self_pairs_plain, links, &arm.plain, tally);
 }
 
 bool arm_touches_gripper(const ArmBodies& arm, const std::vector<Placed>& links, const std::vector<Placed>& gripper,

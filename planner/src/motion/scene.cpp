@@ -118,14 +118,15 @@ Checker::Checker(const World& world, const Frozen& frozen)
   other_vs_part_plain_ = place_other(other_gripper_vs_parts_, false);
   other_vs_part_buffered_ = place_other(other_gripper_vs_parts_, true);
   // One early-out box per buffering around both sets.
-  for (const auto* set : {&other_plain_, &other_vs_part_plain_}) {
-    other_plain_box_.extend(union_box(*set).min);
-    other_plain_box_.extend(union_box(*set).max);
-  }
-  for (const auto* set : {&other_buffered_, &other_vs_part_buffered_}) {
-    other_buffered_box_.extend(union_box(*set).min);
-    other_buffered_box_.extend(union_box(*set).max);
-  }
+  auto box_of_both = [](const std::vector<Placed>& a, const std::vector<Placed>& b) {
+    Aabb box = union_box(a);
+    const Aabb other = union_box(b);
+    box.extend(other.min);
+    box.extend(other.max);
+    return box;
+  };
+  other_plain_box_ = box_of_both(other_plain_, other_vs_part_plain_);
+  other_buffered_box_ = box_of_both(other_buffered_, other_vs_part_buffered_);
   for (const auto& [part, pose] : frozen.still) {
     const SceneMesh& m = world.parts[part];
     still_.push_back({part, pose, transformed_box(m.box, pose), transformed_box(m.buffered_box, pose)});
