@@ -15,17 +15,14 @@
 
 #include "bench_common.h"
 #include "paper.h"
+#include "tandem/planner/format.h"
 #include "tandem/planner/sequence.h"
 
 using namespace tandem::planner;
 
 namespace {
 
-std::string pair_text(double opt, double rnd, const char* fmt) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, fmt, opt, rnd);
-  return buf;
-}
+std::string pair_text(double opt, double rnd, const char* fmt) { return tandem::planner::format(fmt, opt, rnd); }
 
 std::vector<std::string> split(const std::string& list) {
   std::vector<std::string> out;

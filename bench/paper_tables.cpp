@@ -22,6 +22,7 @@
 #include "bench_common.h"
 #include "paper.h"
 #include "progress.h"  // client/src: the progress bar of `tandem plan`
+#include "tandem/planner/format.h"
 #include "tandem/planner/sequence.h"
 
 namespace {
@@ -33,6 +34,7 @@ using tandem::bench::kPaperColumns;
 using tandem::bench::kPaperStages;
 using tandem::bench::Paper;
 using tandem::bench::paper_of;
+using tandem::planner::format;
 using tandem::planner::Status;
 
 /// The project's headline target: a total at most this fraction of the paper's Table 1 total.
@@ -137,12 +139,6 @@ Row run_one(const fs::path& dir, const tandem::pipeline::PlanOptions& options, t
 
 // ---------------------------------------------------------------------------------------------------------------
 // Formatting
-
-std::string format(const char* fmt, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, fmt, v);
-  return buf;
-}
 
 /// A message as one Markdown table cell: no newlines, '|' escaped, at most 160 characters.
 std::string cell_text(std::string s) {

@@ -1,6 +1,7 @@
 # tandem::planner — geometry core, robot model and the planning stages (no DDS, no threads of its own).
 add_library(tandem_planner
   src/error.cpp
+  src/format.cpp
   src/executor.cpp
   src/paths.cpp
   src/json.cpp

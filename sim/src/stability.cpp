@@ -14,6 +14,7 @@
 #include "distance_field.h"
 #include "simbody_arm.h"
 #include "tandem/planner/error.h"
+#include "tandem/planner/format.h"
 #include "tandem/planner/random.h"
 
 namespace tandem::sim {
@@ -359,11 +360,10 @@ StabilityReport simulate_stability(const std::vector<PlacedPart>& parts, double 
     m.moved = !m.fixed && (m.displacement + options.rest_speed * unsimulated > options.max_displacement ||
                            m.rotation + options.rest_angular_speed * unsimulated > options.max_rotation);
     if (!m.moved) continue;
-    char buf[160];
-    std::snprintf(buf, sizeof buf, "part '%s' moves %.3g mm and turns %.3g deg (limits %.3g mm, %.3g deg)",
-                  m.id.c_str(), m.displacement * 1e3, m.rotation * 180 / M_PI, options.max_displacement * 1e3,
-                  options.max_rotation * 180 / M_PI);
-    report.reason += (report.reason.empty() ? "" : "; ") + std::string(buf);
+    report.reason += (report.reason.empty() ? "" : "; ") +
+                     planner::format("part '%s' moves %.3g mm and turns %.3g deg (limits %.3g mm, %.3g deg)",
+                                     m.id.c_str(), m.displacement * 1e3, m.rotation * 180 / M_PI,
+                                     options.max_displacement * 1e3, options.max_rotation * 180 / M_PI);
   }
   report.stable = report.reason.empty();
   return report;

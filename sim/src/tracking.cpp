@@ -4,15 +4,15 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
-#include <cstdio>
 
 #include "simbody_arm.h"
 #include "tandem/planner/error.h"
+#include "tandem/planner/format.h"
 
 namespace tandem::sim {
 namespace {
 
+using planner::format;
 using planner::InputError;
 
 // The desired motion between samples: per segment the quintic Hermite polynomial matching position, velocity and
@@ -114,16 +114,6 @@ class TrackingSystem {
   SimTK::Force::Gravity gravity_{forces_, matter_, -SimTK::ZAxis, kGravity};
   detail::ArmBodies bodies_;
 };
-
-std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
-std::string format(const char* fmt, ...) {
-  char buf[256];
-  va_list args;
-  va_start(args, fmt);
-  std::vsnprintf(buf, sizeof buf, fmt, args);
-  va_end(args);
-  return buf;
-}
 
 void check_task(const std::string& where, const ArmTask& task, const planner::RobotModel& robot) {
   task.trajectory.validate(where);

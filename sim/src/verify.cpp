@@ -2,9 +2,9 @@
 #include "tandem/sim/verify.h"
 
 #include <algorithm>
-#include <cstdio>
 
 #include "tandem/planner/error.h"
+#include "tandem/planner/format.h"
 
 namespace tandem::sim {
 
@@ -97,13 +97,11 @@ json verify_summary(const json& doc) {
                       s.at("reason").get<std::string>());
   }
   const std::string verdict = doc.at("verdict").get<std::string>();
-  char buf[256];
-  std::snprintf(buf, sizeof buf,
-                "verify: %s — %zu arm motions (worst tracking %.3f mrad, torque %.0f %%, velocity %.0f %% of the "
-                "limits), %zu sub-assemblies (%zu unstable)",
-                verdict.c_str(), doc.at("tasks").size(), tracking * 1e3, torque * 100, velocity * 100,
-                doc.at("steps").size(), unstable);
-  std::string text = buf;
+  std::string text = planner::format(
+      "verify: %s — %zu arm motions (worst tracking %.3f mrad, torque %.0f %%, velocity %.0f %% of the limits), %zu "
+      "sub-assemblies (%zu unstable)",
+      verdict.c_str(), doc.at("tasks").size(), tracking * 1e3, torque * 100, velocity * 100, doc.at("steps").size(),
+      unstable);
   for (const auto& f : failing) text += "\n  " + f.get<std::string>();
   return {{"text", text},
           {"verdict", verdict},

@@ -1,8 +1,8 @@
 // The tandem.motion/1 document and its exact round trip. Every number of the result is written as it is (doubles
 // in their shortest exact form), so reading a document back and writing it again gives the same document.
-#include <cstdio>
 
 #include "tandem/planner/error.h"
+#include "tandem/planner/format.h"
 #include "tandem/planner/motion.h"
 
 namespace tandem::planner {
@@ -270,13 +270,12 @@ nlohmann::json motion_summary(const nlohmann::json& doc) {
     handovers += t.at("kind") == "handover";
   }
   const double duration = doc.at("duration").get<double>(), trapezoid = doc.at("trapezoid_duration").get<double>();
-  char buf[256];
-  std::snprintf(buf, sizeof buf,
-                "motion: %zu tasks (%zu arm motions, %zu handovers), %.1f s time-optimal (%.1f s with per-segment "
-                "trapezoids), %llu RRT-Connect queries",
-                doc.at("tasks").size(), arm_tasks, handovers, duration, trapezoid,
-                static_cast<unsigned long long>(doc.at("counters").at("queries").get<std::uint64_t>()));
-  return {{"text", buf},
+  const std::string text = format(
+      "motion: %zu tasks (%zu arm motions, %zu handovers), %.1f s time-optimal (%.1f s with per-segment "
+      "trapezoids), %llu RRT-Connect queries",
+      doc.at("tasks").size(), arm_tasks, handovers, duration, trapezoid,
+      static_cast<unsigned long long>(doc.at("counters").at("queries").get<std::uint64_t>()));
+  return {{"text", text},
           {"tasks", doc.at("tasks").size()},
           {"duration_s", duration},
           {"trapezoid_duration_s", trapezoid},

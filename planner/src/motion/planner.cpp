@@ -7,6 +7,7 @@
 
 #include "stage.h"
 #include "tandem/planner/error.h"
+#include "tandem/planner/format.h"
 #include "tandem/planner/motion.h"
 #include "tandem/planner/random.h"
 
@@ -23,11 +24,7 @@ const char* kKindNames[] = {"transit", "transfer", "insert", "retract", "switch"
 std::string joints_text(const Eigen::VectorXd& q) {
   if (q.size() == 0) return "(a pose)";
   std::string s = "[";
-  char buf[32];
-  for (Eigen::Index k = 0; k < q.size(); ++k) {
-    std::snprintf(buf, sizeof buf, "%s%.4f", k ? ", " : "", q[k]);
-    s += buf;
-  }
+  for (Eigen::Index k = 0; k < q.size(); ++k) s += format("%s%.4f", k ? ", " : "", q[k]);
   return s + "]";
 }
 

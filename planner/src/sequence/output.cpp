@@ -1,8 +1,8 @@
 // The tandem.sequence/1 document. f3 is written in centimetres, as the paper's Table 2 reports it, next to its
 // exact metre value: a checkpoint reads the metres back, so writing it again reproduces the document bit for bit.
-#include <cstdio>
 #include <utility>
 
+#include "tandem/planner/format.h"
 #include "tandem/planner/json.h"
 #include "tandem/planner/sequence.h"
 
@@ -165,15 +165,10 @@ nlohmann::json sequence_summary(const nlohmann::json& doc) {
                      {"hold_grasp", s.at("hold_grasp")},
                      {"handover", s.value("handover", false)}});
   std::string text;
-  auto line = [&text](const char* format, auto... args) {
-    char buf[512];
-    std::snprintf(buf, sizeof buf, format, args...);
-    text += buf;
-  };
   const auto& all = doc.at("steps");
   if (doc.at("status") == "succeeded" && !all.empty()) {
-    line("plan (assembly order): place %s first, held by the hold arm\n",
-         all.front().at("hold_part").get<std::string>().c_str());
+    text += format("plan (assembly order): place %s first, held by the hold arm\n",
+                   all.front().at("hold_part").get<std::string>().c_str());
     for (std::size_t k = 0; k < all.size(); ++k) {
       const auto& s = all[k];
       std::string then;  // the hold arm regrasps between this step and the next
@@ -182,14 +177,14 @@ nlohmann::json sequence_summary(const nlohmann::json& doc) {
       else if (k + 1 < all.size() &&
                (all[k + 1].at("hold_part") != s.at("hold_part") || all[k + 1].at("hold_grasp") != s.at("hold_grasp")))
         then = "; then the hold arm regrasps " + all[k + 1].at("hold_part").get<std::string>();
-      line("  %2zu. insert %s (move grasp %d) holding %s (hold grasp %d)%s%s\n", k + 1,
-           s.at("move_part").get<std::string>().c_str(), s.at("move_grasp").get<int>(),
-           s.at("hold_part").get<std::string>().c_str(), s.at("hold_grasp").get<int>(),
-           s.at("stable").get<bool>() ? ", supportive" : "", then.c_str());
+      text += format("  %2zu. insert %s (move grasp %d) holding %s (hold grasp %d)%s%s\n", k + 1,
+                     s.at("move_part").get<std::string>().c_str(), s.at("move_grasp").get<int>(),
+                     s.at("hold_part").get<std::string>().c_str(), s.at("hold_grasp").get<int>(),
+                     s.at("stable").get<bool>() ? ", supportive" : "", then.c_str());
     }
     const auto& o = doc.at("objective");
-    line("objective: f1 %d supportive holds, f2 %d hold grasps taken, f3 %.3f cm, f4 %.1f\n", o.at("f1").get<int>(),
-         o.at("f2").get<int>(), o.at("f3").get<double>(), o.at("f4").get<double>());
+    text += format("objective: f1 %d supportive holds, f2 %d hold grasps taken, f3 %.3f cm, f4 %.1f\n",
+                   o.at("f1").get<int>(), o.at("f2").get<int>(), o.at("f3").get<double>(), o.at("f4").get<double>());
   }
   return {{"text", text},
           {"steps", steps},
