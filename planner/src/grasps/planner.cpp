@@ -18,6 +18,18 @@ using grasps::Scene;
 
 constexpr std::size_t kChunk = 24;  // candidates per task: small enough to balance two workers on few parts
 
+// Items [begin, end) of list `list`: one parallel task.
+struct Chunk {
+  std::size_t list, begin, end;
+};
+// Every list cut into chunks of at most kChunk items, in list order.
+std::vector<Chunk> chunked(const std::vector<std::size_t>& sizes) {
+  std::vector<Chunk> chunks;
+  for (std::size_t k = 0; k < sizes.size(); ++k)
+    for (std::size_t b = 0; b < sizes[k]; b += kChunk) chunks.push_back({k, b, std::min(b + kChunk, sizes[k])});
+  return chunks;
+}
+
 std::uint64_t mix(std::uint64_t a, std::uint64_t b) { return SplitMix(a ^ (b * 0x9E3779B97F4A7C15ull)).next(); }
 
 // Grasps of one collision signature kept before the rest of the sample is drawn.
@@ -113,22 +125,18 @@ Feasible sample_and_check(const Scene& scene, const std::vector<std::uint64_t>& 
     });
 
     // Feasibility in chunks of candidates; a chunk's checker owns its IK solvers.
-    struct Chunk {
-      std::size_t set, begin, end;
-    };
-    std::vector<Chunk> chunks;
-    for (std::size_t k = 0; k < todo.size(); ++k)
-      for (std::size_t b = 0; b < sets[k].candidates.size(); b += kChunk)
-        chunks.push_back({k, b, std::min(b + kChunk, sets[k].candidates.size())});
+    std::vector<std::size_t> sizes;
+    for (const auto& set : sets) sizes.push_back(set.candidates.size());
+    const std::vector<Chunk> chunks = chunked(sizes);
     std::vector<std::vector<grasps::Outcome>> outcomes(chunks.size());
     std::vector<grasps::Tally> tallies(chunks.size());
     executor.parallel_for(chunks.size(), [&](std::size_t k) {
       const Chunk& c = chunks[k];
-      const std::size_t i = todo[c.set];
+      const std::size_t i = todo[c.list];
       grasps::Checker checker(scene, static_cast<int>(i));
       for (std::size_t j = c.begin; j < c.end; ++j) {
         cancel.throw_if_cancelled();
-        const Candidate& cand = sets[c.set].candidates[j];
+        const Candidate& cand = sets[c.list].candidates[j];
         outcomes[k].push_back(checker.check(cand, mix(seeds[i], static_cast<std::uint64_t>(cand.id) + 1)));
       }
       tallies[k] = checker.tally;
@@ -145,7 +153,7 @@ Feasible sample_and_check(const Scene& scene, const std::vector<std::uint64_t>& 
     }
     for (std::size_t k = 0; k < chunks.size(); ++k)
       for (auto& o : outcomes[k]) {
-        const std::size_t i = todo[chunks[k].set];
+        const std::size_t i = todo[chunks[k].list];
         if (o.move)
           found.move[i].push_back(std::move(*o.move));
         else
@@ -170,19 +178,15 @@ void keep_sample(const Scene& scene, const std::vector<std::uint64_t>& seeds, Fe
   const std::size_t n = scene.parts.size();
   // The motion conflicts are part of a hold grasp's signature, so they are found before sampling; in chunks of
   // grasps rather than one task per part, which left one worker idle behind the part with most hold grasps.
-  struct Chunk {
-    std::size_t part, begin, end;
-  };
-  std::vector<Chunk> chunks;
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t b = 0; b < found.hold[i].size(); b += kChunk)
-      chunks.push_back({i, b, std::min(b + kChunk, found.hold[i].size())});
+  std::vector<std::size_t> sizes;
+  for (const auto& hold : found.hold) sizes.push_back(hold.size());
+  const std::vector<Chunk> chunks = chunked(sizes);
   std::vector<grasps::Tally> chunk_tallies(chunks.size());
   executor.parallel_for(chunks.size(), [&](std::size_t k) {
     cancel.throw_if_cancelled();
     const Chunk& c = chunks[k];
-    grasps::Checker checker(scene, static_cast<int>(c.part));
-    for (std::size_t j = c.begin; j < c.end; ++j) checker.add_motion_conflicts(found.hold[c.part][j]);
+    grasps::Checker checker(scene, static_cast<int>(c.list));
+    for (std::size_t j = c.begin; j < c.end; ++j) checker.add_motion_conflicts(found.hold[c.list][j]);
     chunk_tallies[k] = checker.tally;
   });
   for (const auto& t : chunk_tallies) tally.add(t);
