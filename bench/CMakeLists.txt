@@ -28,3 +28,6 @@ target_link_libraries(bench_motion PRIVATE tandem::pipeline)
 # with the progress bar of `tandem plan` (client/src/progress.cpp).
 add_executable(paper_tables paper_tables.cpp)
 target_link_libraries(paper_tables PRIVATE tandem::pipeline tandem_progress)
+# The insertion environment (issue: Insertion simulation): throughput, memory and Table 3's open-loop row.
+add_executable(bench_insertion bench_insertion.cpp)
+target_link_libraries(bench_insertion PRIVATE tandem::pipeline)

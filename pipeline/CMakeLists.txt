@@ -1,7 +1,9 @@
 # tandem::pipeline — composition: the stage contract, the ordered stage list, run_plan, report.json and artifacts.
 # The only library that knows every stage; the daemon, the CLI, the tests and the benchmarks link it.
 add_library(tandem_pipeline
+  src/insertion.cpp
   src/pipeline.cpp
+  src/plan_folder.cpp
   src/stages.cpp
 )
 add_library(tandem::pipeline ALIAS tandem_pipeline)

@@ -4,7 +4,11 @@
 add_library(tandem_sim
   src/arm_model.cpp
   src/distance_field.cpp
+  src/insertion_env.cpp
+  src/insertion_task.cpp
   src/mass.cpp
+  src/rigid_contact.cpp
+  src/sdf.cpp
   src/simbody_arm.cpp
   src/stability.cpp
   src/tracking.cpp

@@ -98,3 +98,7 @@ add_dependencies(test_viewer tandem)
 
 # Docker does not run on CI machines: check the docker files against the tree instead (see docker/check.sh).
 add_test(NAME docker_files COMMAND bash ${CMAKE_SOURCE_DIR}/docker/check.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+# The insertion environment: distance field, contact physics, the MDP's frame and actions, `tandem evaluate`.
+tandem_test(test_insertion test_insertion.cpp)
+target_link_libraries(test_insertion PRIVATE tandem::sim)
+add_dependencies(test_insertion tandem)

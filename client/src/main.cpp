@@ -13,6 +13,7 @@
 #include "tandem/fixture/export.h"
 #include "tandem/planner/error.h"
 #include "tandem/planner/geometry/examples.h"
+#include "tandem/pipeline/insertion.h"
 #include "tandem/pipeline/pipeline.h"
 #include "view/view.h"
 
@@ -34,6 +35,27 @@ int run_plan_command(const std::string& dir, const std::string& out, const PlanR
   }
   tandem::client::print_results(out);
   std::printf("wrote %s/report.json\n", out.c_str());
+  return 0;
+}
+
+// `tandem evaluate`: the insertion steps of a plan folder simulated with socket noise; insertion.json beside them.
+int run_evaluate_command(const std::string& out, const PlanFolderOptions& folder, const InsertionRequest& request,
+                         std::size_t workers) {
+  ThreadPoolExecutor executor(workers);
+  const PlanResult plan = read_plan(out, folder, executor);
+  if (!plan.context) throw InputError(plan.error);
+  CancelToken cancel;
+  tandem::client::TerminalProgress progress;
+  const nlohmann::json doc = evaluate_plan_insertions(plan, request, executor, cancel, progress);
+  const std::string file = out + "/insertion.json", tmp = file + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary);
+    f << doc.dump(2) << "\n";
+    if (!f.flush()) throw InputError(file + ": cannot write the file");
+  }
+  std::filesystem::rename(tmp, file);
+  std::printf("%s\n", tandem::sim::insertion_summary(doc).at("text").get<std::string>().c_str());
+  std::printf("wrote %s\n", file.c_str());
   return 0;
 }
 
@@ -104,6 +126,28 @@ int main(int argc, char** argv) {
   view->add_option("--max-frames", view_options.max_frames, "Most animation frames; longer motions are subsampled")
       ->capture_default_str();
 
+  auto* evaluate = app.add_subcommand(
+      "evaluate", "Simulate the insertion steps of a plan folder with socket noise (open loop or a learned policy)");
+  std::string evaluate_out, evaluate_socket = "subassembly";
+  PlanFolderOptions evaluate_folder;
+  InsertionRequest evaluate_request;
+  std::size_t evaluate_workers = 0;
+  evaluate->add_option("OUT_DIR", evaluate_out, "Output folder of `tandem plan --out` (through motion)")->required();
+  evaluate->add_option("--policy", evaluate_request.policy, "openloop, or a policy folder (policy.pt, policy.json)")
+      ->capture_default_str();
+  evaluate->add_option("--trials", evaluate_request.trials, "Episodes in all, spread round-robin over the steps")
+      ->capture_default_str();
+  evaluate->add_option("--seed", evaluate_request.seed, "Seed of the socket noise and the policy's action noise")
+      ->capture_default_str();
+  evaluate->add_option("--socket", evaluate_socket,
+                       "subassembly (every part placed at that step) or predecessor (the plug's precedence "
+                       "predecessor only, as the paper's Table 3)")
+      ->capture_default_str();
+  evaluate->add_option("--assembly", evaluate_folder.assembly,
+                       "The plan's assembly folder (default: report.json's input.assembly_dir)");
+  evaluate->add_option("--workcell", evaluate_folder.workcell, "The plan's workcell (default: report.json's)");
+  evaluate->add_option("--workers", evaluate_workers, "Worker threads (0 = number of cores)")->capture_default_str();
+
   tandem::client::DaemonCommands daemon_commands(app);
 
   try {
@@ -115,6 +159,10 @@ int main(int argc, char** argv) {
   if (daemon_commands.parsed()) return daemon_commands.run();
   try {
     if (plan->parsed()) return run_plan_command(dir, out, request, workers);
+    if (evaluate->parsed()) {
+      evaluate_request.socket = tandem::sim::parse_socket_mode(evaluate_socket, "--socket");
+      return run_evaluate_command(evaluate_out, evaluate_folder, evaluate_request, evaluate_workers);
+    }
     if (view->parsed()) {
       view_options.assembly = view_assembly;
       return run_view_command(view_out, view_file, view_options);

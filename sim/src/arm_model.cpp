@@ -2,12 +2,15 @@
 
 #include <Simbody.h>
 
+#include <Eigen/Dense>
+
 #include "simbody_arm.h"
 #include "tandem/planner/error.h"
 
 namespace tandem::sim {
 
 using detail::from_simtk;
+using detail::to_simtk;
 
 struct ArmModel::Impl {
   std::shared_ptr<const planner::RobotModel> robot;
@@ -73,6 +76,30 @@ Eigen::VectorXd ArmModel::inverse_dynamics(const planner::JointRef& q, const pla
   Eigen::VectorXd out(dof());
   for (int i = 0; i < dof(); ++i) out[i] = tau[i];
   return out;
+}
+
+Eigen::Matrix<double, 6, 6> ArmModel::task_space_inertia(const planner::JointRef& q, const Eigen::Vector3d& point,
+                                                        double armature) {
+  impl_->set_q(q);
+  const int n = dof();
+  SimTK::Matrix m, jf;
+  impl_->matter.calcM(impl_->state, m);
+  const Eigen::Vector3d station = impl_->robot->tip_offset() * point;
+  impl_->matter.calcFrameJacobian(impl_->state, impl_->bodies.pins.back().getMobilizedBodyIndex(),
+                                  to_simtk(station), jf);
+  Eigen::MatrixXd mass(n, n), jac(6, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) mass(i, j) = m(i, j) + (i == j ? armature : 0.0);
+  // Simbody's spatial rows are [angular; linear]; Λ here is [linear; angular].
+  for (int j = 0; j < n; ++j)
+    for (int r = 0; r < 3; ++r) jac(r, j) = jf(3 + r, j), jac(3 + r, j) = jf(r, j);
+  const Eigen::Matrix<double, 6, 6> inverse = jac * mass.ldlt().solve(jac.transpose());
+  const Eigen::FullPivLU<Eigen::Matrix<double, 6, 6>> lu(inverse);
+  if (lu.rank() < 6 || lu.rcond() < 1e-9)
+    throw planner::InputError("ArmModel: J M⁻¹ Jᵀ is singular at this configuration (" + std::to_string(n) +
+                              " joints): no task-space inertia");
+  Eigen::Matrix<double, 6, 6> out = lu.inverse();
+  return 0.5 * (out + out.transpose());
 }
 
 double ArmModel::moving_mass() const {

@@ -1,5 +1,7 @@
 #include "distance_field.h"
 
+#include "trilinear.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -52,19 +54,11 @@ double DistanceField::sample(const Eigen::Vector3d& p, Eigen::Vector3d& gradient
     gradient.setZero();
     return band_;
   }
-  const double u = g.x() - i, v = g.y() - j, w = g.z() - k;
-  const double c000 = at(i, j, k), c100 = at(i + 1, j, k), c010 = at(i, j + 1, k), c110 = at(i + 1, j + 1, k);
-  const double c001 = at(i, j, k + 1), c101 = at(i + 1, j, k + 1), c011 = at(i, j + 1, k + 1),
-               c111 = at(i + 1, j + 1, k + 1);
-  const double x00 = c000 + u * (c100 - c000), x10 = c010 + u * (c110 - c010);
-  const double x01 = c001 + u * (c101 - c001), x11 = c011 + u * (c111 - c011);
-  const double y0 = x00 + v * (x10 - x00), y1 = x01 + v * (x11 - x01);
-  // Trilinear gradient: derivative of the interpolant along each axis.
-  const double dx0 = (c100 - c000) + v * ((c110 - c010) - (c100 - c000));
-  const double dx1 = (c101 - c001) + v * ((c111 - c011) - (c101 - c001));
-  const double dy0 = x10 - x00, dy1 = x11 - x01;
-  gradient = Eigen::Vector3d(dx0 + w * (dx1 - dx0), dy0 + w * (dy1 - dy0), y1 - y0) / cell_;
-  return y0 + w * (y1 - y0);
+  const double c[8] = {at(i, j, k),         at(i + 1, j, k),         at(i, j + 1, k),     at(i + 1, j + 1, k),
+                       at(i, j, k + 1),     at(i + 1, j, k + 1),     at(i, j + 1, k + 1), at(i + 1, j + 1, k + 1)};
+  const double value = trilinear(c, g - Eigen::Vector3d(i, j, k), &gradient);
+  gradient /= cell_;
+  return value;
 }
 
 }  // namespace tandem::sim::detail

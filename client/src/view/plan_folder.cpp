@@ -6,6 +6,7 @@
 #include "tandem/planner/error.h"
 #include "tandem/planner/executor.h"
 #include "tandem/planner/json.h"
+#include "tandem/pipeline/pipeline.h"
 #include "view_model.h"
 
 namespace tandem::client::view {
@@ -28,43 +29,6 @@ json read_document(const fs::path& out, const std::string& name, const std::stri
   }
   planner::codec::check_format(doc, format, file.string());
   return doc;
-}
-
-// The assembly folder: the option, else report.json's input.assembly_dir as written (relative to where `tandem
-// plan` ran), tried against the working directory and then beside the output folder.
-fs::path assembly_path(const fs::path& out, const json& report, const ViewOptions& options) {
-  if (!options.assembly.empty()) {
-    if (!fs::exists(options.assembly)) throw InputError("--assembly " + options.assembly.string() + ": not found");
-    return options.assembly;
-  }
-  const json& input = report.at("input");
-  if (!input.contains("assembly_dir") || !input.at("assembly_dir").is_string())
-    throw InputError((out / "report.json").string() + ": input.assembly_dir missing; pass --assembly DIR");
-  const fs::path dir = input.at("assembly_dir").get<std::string>();
-  for (const fs::path& candidate : {dir, fs::absolute(out).parent_path() / dir})
-    if (fs::exists(candidate)) return candidate;
-  throw InputError((out / "report.json").string() + ": the assembly folder '" + dir.string() +
-                   "' it names is not there (relative to the working directory or to " +
-                   fs::absolute(out).parent_path().string() + "); pass --assembly DIR");
-}
-
-// The load options the plan ran with, as far as report.json records them (unit, repair, STEP tessellation).
-planner::LoadOptions load_options(const json& input) {
-  planner::LoadOptions o;
-  if (input.contains("unit")) o.unit = planner::parse_unit(input.at("unit").get<std::string>(), "report input.unit");
-  o.repair = input.value("repair", false);
-  if (input.contains("step")) {
-    o.step.linear_deflection_m = input.at("step").at("linear_deflection_m").get<double>();
-    o.step.angular_deflection_rad = input.at("step").at("angular_deflection_rad").get<double>();
-  }
-  return o;
-}
-
-std::shared_ptr<const planner::Assembly> load(const fs::path& dir, const json& report) {
-  planner::ThreadPoolExecutor executor(1);
-  planner::CancelToken cancel;
-  return std::make_shared<const planner::Assembly>(
-      planner::load_assembly(dir, load_options(report.at("input")), executor, cancel));
 }
 
 void read_documents(PlanFolder& f) {
@@ -111,17 +75,13 @@ void add_notes(PlanFolder& f) {
 PlanFolder read_plan_folder(const fs::path& out, const ViewOptions& options) {
   PlanFolder f;
   f.out = out;
-  f.report = read_document(out, "report.json", "tandem.report/1");
-  if (f.report.is_null())
-    throw InputError((out / "report.json").string() + ": not found (is " + out.string() +
-                     " the --out folder of `tandem plan` or `tandem fetch`?)");
-  planner::codec::read_document((out / "report.json").string(), [&] {
-    const std::string workcell =
-        options.workcell.empty() ? f.report.at("input").value("workcell", std::string("panda")) : options.workcell;
-    f.workcell = planner::load_workcell(workcell);
-    f.assembly = load(assembly_path(out, f.report, options), f.report);
-    return 0;
-  });
+  const pipeline::PlanInput input = pipeline::plan_input(out, {options.assembly, options.workcell});
+  f.report = input.report;
+  f.workcell = planner::load_workcell(input.workcell);
+  planner::ThreadPoolExecutor executor(1);
+  planner::CancelToken cancel;
+  f.assembly = std::make_shared<const planner::Assembly>(
+      planner::load_assembly(input.assembly_dir, input.load, executor, cancel));
   read_documents(f);
   read_results(f);
   add_notes(f);

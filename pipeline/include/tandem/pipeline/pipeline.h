@@ -118,6 +118,31 @@ std::vector<std::pair<std::string, Summary>> read_summaries(const std::filesyste
 /// no such stage ran.
 std::vector<JointTrajectory> joint_trajectories(const PlanResult& result);
 
+/// Overrides of what a plan output folder's report.json names (`--assembly`, `--workcell` of `tandem view` and
+/// `tandem evaluate`).
+struct PlanFolderOptions {
+  std::filesystem::path assembly;  ///< the assembly folder or STEP file; empty: report.json's input.assembly_dir
+  std::string workcell;            ///< name or file; empty: report.json's input.workcell
+};
+
+/// What a plan in an output folder ran on, from its report.json: the assembly (input.assembly_dir as written,
+/// relative to the working directory or else to the output folder's parent), the load options it recorded (unit,
+/// repair, STEP tessellation), the workcell and the seed.
+struct PlanInput {
+  std::filesystem::path assembly_dir;
+  planner::LoadOptions load;
+  std::string workcell;
+  std::uint64_t seed = 0;
+  nlohmann::json report;  ///< report.json as read
+};
+/// Reads report.json of `out`; throws InputError when it is absent or malformed, or the assembly is not found.
+PlanInput plan_input(const std::filesystem::path& out, const PlanFolderOptions& options = {});
+
+/// Reads a plan output folder back into a run without recomputing anything: loads the assembly and reads each
+/// stage document in run order, up to the first one absent, as that stage's checkpoint; the run stops, as a plan
+/// does, at the first stage that did not succeed. Bad input gives status Failed, as run_plan.
+PlanResult read_plan(const std::filesystem::path& out, const PlanFolderOptions& options, planner::Executor& executor);
+
 /// Writes the artifacts of a run into `out` (report.json, each finished stage's `<name>.json` and files); every
 /// file is written to a temporary name first and renamed, so a reader never sees half a file.
 void write_artifacts(const PlanResult& result, const std::filesystem::path& out);

@@ -37,6 +37,11 @@ class ArmModel {
   /// Simbody's inverse dynamics, M(q)·qdd + C(q, qd) + g(q).
   Eigen::VectorXd inverse_dynamics(const planner::JointRef& q, const planner::JointRef& qd,
                                    const planner::JointRef& qdd);
+  /// The task-space inertia Λ = (J M⁻¹ Jᵀ)⁻¹ at q of the frame at `point` (flange frame, m) with world axes: 6×6,
+  /// [linear; angular] (kg, kg·m, kg·m²), M with `armature` (kg·m²) added to each joint's diagonal. Throws
+  /// InputError when J M⁻¹ Jᵀ is singular (fewer than 6 joints, or a singular configuration).
+  Eigen::Matrix<double, 6, 6> task_space_inertia(const planner::JointRef& q, const Eigen::Vector3d& point,
+                                                 double armature = 0.0);
   /// Total mass moved by the joints, links and flange loads, kg.
   double moving_mass() const;
 
