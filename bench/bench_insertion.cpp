@@ -3,8 +3,9 @@
 // socket modes beside the paper's. The upstream stages (precedence to motion) run once through the pipeline and
 // are not timed.
 // Usage: build/bin/bench_insertion [--workers K] [--only ASSEMBLY] [--cache DIR] [--trials N] [--envs N]
-//        [--trace TASK] [--friction MU]
-//        (--trace prints one open-loop episode of that task, action by action, instead of the tables.)
+//        [--trace TASK] [--task TASK] [--friction MU]
+//        (--trace prints one open-loop episode of that task, action by action, instead of the tables; --task times
+//        the environments on that task alone.)
 #include <sys/resource.h>
 
 #include <chrono>
@@ -93,7 +94,7 @@ int main(int argc, char** argv) {
   (void)repeat;
   std::string only, cache;
   std::size_t trials = 1024, envs = 1024;
-  long trace_task = -1;
+  long trace_task = -1, only_task = -1;
   double friction = InsertionSettings{}.contact.friction;
   for (int i = 1; i + 1 < argc; ++i) {
     if (!std::strcmp(argv[i], "--only")) only = argv[i + 1];
@@ -101,6 +102,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--trials")) trials = std::strtoul(argv[i + 1], nullptr, 10);
     if (!std::strcmp(argv[i], "--envs")) envs = std::strtoul(argv[i + 1], nullptr, 10);
     if (!std::strcmp(argv[i], "--trace")) trace_task = std::atol(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--task")) only_task = std::atol(argv[i + 1]);
     if (!std::strcmp(argv[i], "--friction")) friction = std::atof(argv[i + 1]);
   }
   const auto root = tandem::bench::fabrica_root(argv[0]);
@@ -146,7 +148,11 @@ int main(int argc, char** argv) {
         steps = scene->tasks().size();
         // Throughput: the median of three open-loop episodes of `envs` environments after a first one (which fills
         // the distance fields' fine blocks near the contacts; a training run pays that once).
-        InsertionEnv env(scene, envs, 1);
+        std::vector<InsertionTask> one;
+        if (only_task >= 0) one.push_back(scene->tasks().at(static_cast<std::size_t>(only_task)));
+        const auto timed = only_task < 0 ? scene
+                                         : std::make_shared<const InsertionScene>(a, w, one, settings, executor);
+        InsertionEnv env(timed, envs, 1);
         env.reset(executor);
         for (int k = 0; k < settings.episode_steps; ++k) env.step(nullptr, executor);
         std::vector<double> rates;

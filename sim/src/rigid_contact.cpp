@@ -269,7 +269,8 @@ struct Row {
 }  // namespace
 
 void ContactWorkspace::detect(const SurfacePoints& surface, const Eigen::Matrix3d& rot, const Eigen::Vector3d& pos,
-                              double reach, const std::vector<StaticShape>& shapes, const ContactSettings& settings) {
+                              const Reach& reach_of, const std::vector<StaticShape>& shapes,
+                              const ContactSettings& settings) {
   ContactWorkspace& ws = *this;
   std::vector<Contact>& contacts = ws.contacts_;
   contacts.clear();
@@ -283,18 +284,20 @@ void ContactWorkspace::detect(const SurfacePoints& surface, const Eigen::Matrix3
     double* group_clear = ws.group_clear_until_.data() + s * ng;
     double* cluster_clear = ws.clear_until_.data() + s * nc;
     for (std::size_t g = 0; g < ng; ++g) {
-      if (group_clear[g] > ws.travel_ + reach) continue;
       const SurfacePoints::Sphere& group = surface.groups[g];
+      const double group_reach = reach_of(group);
+      if (group_clear[g] > ws.travel_ + group_reach) continue;
       const double group_bound = shape.field->lower_bound(r_sb * group.centre + x_sb) - group.radius;
-      if (group_bound > reach) {
+      if (group_bound > group_reach) {
         group_clear[g] = ws.travel_ + group_bound;
         continue;
       }
       double soonest = std::numeric_limits<double>::infinity();
       for (int k = group.begin; k < group.end; ++k) {
         double& clear = cluster_clear[k];
+        const SurfacePoints::Sphere& c = surface.clusters[static_cast<std::size_t>(k)];
+        const double reach = reach_of(c);
         if (clear <= ws.travel_ + reach) {
-          const SurfacePoints::Sphere& c = surface.clusters[static_cast<std::size_t>(k)];
           const double bound = shape.field->lower_bound(r_sb * c.centre + x_sb) - c.radius;
           if (bound > reach) {
             clear = ws.travel_ + bound;
@@ -327,11 +330,12 @@ void ContactWorkspace::detect(const SurfacePoints& surface, const Eigen::Matrix3
                                    (c & 4) ? surface.box.max.z() : surface.box.min.z());
       lowest = std::min(lowest, rot.row(2).dot(corner));
     }
-    if (pos.z() + lowest - settings.ground_z <= reach) {
+    if (pos.z() + lowest - settings.ground_z <= reach_of.lin + reach_of.ang * surface.max_radius) {
       for (const SurfacePoints::Sphere& group : surface.groups) {
-        if (rot.row(2).dot(group.centre) + pos.z() - group.radius - settings.ground_z > reach) continue;
+        if (rot.row(2).dot(group.centre) + pos.z() - group.radius - settings.ground_z > reach_of(group)) continue;
         for (int k = group.begin; k < group.end; ++k) {
           const SurfacePoints::Sphere& c = surface.clusters[static_cast<std::size_t>(k)];
+          const double reach = reach_of(c);
           if (rot.row(2).dot(c.centre) + pos.z() - c.radius - settings.ground_z > reach) continue;
           for (int i = c.begin; i < c.end; ++i) {
             const Eigen::Vector3d p = rot * surface.points[static_cast<std::size_t>(i)] + pos;
@@ -368,8 +372,9 @@ void step_body(const RigidBody& body, BodyState& state, const Vector6d& wrench, 
   Vector6d vel;
   vel << state.velocity, state.angular_velocity;
   vel += dt * (body.inverse_inertia * f);
-  const double reach =
-      (vel.head<3>().norm() + vel.tail<3>().norm() * surface.max_radius) * dt + settings.slop;
+  // How far a point at distance r from the body origin can move this substep, plus the slop.
+  const ContactWorkspace::Reach reach_of{vel.head<3>().norm() * dt + settings.slop, vel.tail<3>().norm() * dt};
+  const double reach = reach_of.lin + reach_of.ang * surface.max_radius;
 
   // Contacts within reach: the last substep's, moved with the body, while it has moved less than they allow and
   // the ones that pushed had exact distances (a lower bound moved along stays a lower bound: a body resting on one
@@ -378,6 +383,7 @@ void step_body(const RigidBody& body, BodyState& state, const Vector6d& wrench, 
   ws.points_tested_ = 0;
   const bool exact =
       std::all_of(contacts.begin(), contacts.end(), [](const Contact& c) { return c.exact || c.impulse <= 0; });
+  // Every point not collected was at least the detection's smallest reach away.
   if (exact && ws.detected_travel_ >= 0 && ws.travel_ - ws.detected_travel_ + reach <= ws.detected_reach_) {
     for (std::size_t i = 0; i < contacts.size(); ++i) {
       Contact& c = contacts[i];
@@ -389,7 +395,8 @@ void step_body(const RigidBody& body, BodyState& state, const Vector6d& wrench, 
     ws.previous_.assign(contacts.begin(), contacts.end());
     std::vector<double> previous;
     previous.swap(ws.lambda_);
-    ws.detect(surface, rot, pos, reach + settings.reuse_margin, shapes, settings);
+    ws.detect(surface, rot, pos, ContactWorkspace::Reach{reach_of.lin + settings.reuse_margin, reach_of.ang}, shapes,
+              settings);
     ws.lambda_.assign(3 * contacts.size(), 0.0);
     for (std::size_t i = 0; i < contacts.size(); ++i)
       for (std::size_t j = 0; j < ws.previous_.size() && 3 * j + 2 < previous.size(); ++j)
@@ -398,7 +405,7 @@ void step_body(const RigidBody& body, BodyState& state, const Vector6d& wrench, 
           break;
         }
     ws.detected_travel_ = ws.travel_;
-    ws.detected_reach_ = reach + settings.reuse_margin;
+    ws.detected_reach_ = reach_of.lin + settings.reuse_margin;
     ws.detected_distance_.clear();
     ws.detected_point_.clear();
     for (const Contact& c : contacts) {

@@ -314,7 +314,16 @@ double SignedDistanceField::coarse_at(const Eigen::Vector3d& p, Eigen::Vector3d*
   return value < 0 ? -bound : bound;
 }
 
-double SignedDistanceField::lower_bound(const Eigen::Vector3d& p) const { return std::abs(coarse_at(p, nullptr)); }
+double SignedDistanceField::lower_bound(const Eigen::Vector3d& p) const {
+  // The nearest coarse node's exact distance less the way to it (distance is 1-Lipschitz).
+  const double hc = options_.coarse_cell;
+  const Eigen::Vector3d g = (p - coarse_origin_) / hc;
+  const Eigen::Array3i n = g.array().round().cast<int>();
+  if ((n < 0).any() || (n >= coarse_n_.array()).any())
+    return ((box_.min - p).cwiseMax(p - box_.max).cwiseMax(0.0)).norm();
+  const double node = coarse_[(static_cast<std::size_t>(n.z()) * coarse_n_.y() + n.y()) * coarse_n_.x() + n.x()];
+  return std::max(0.0, std::abs(node) - hc * (g.array() - n.cast<double>()).matrix().norm());
+}
 
 SdfSample SignedDistanceField::query(const Eigen::Vector3d& p, double far_at, SdfCursor* cursor) const {
   const double h = options_.fine_cell;
@@ -372,11 +381,12 @@ SdfSample SignedDistanceField::query(const Eigen::Vector3d& p, double far_at, Sd
     s.distance = floor;
     return s;
   }
+  // The coarse bound first; its gradient (outward, as the fine one) only for a point that is a contact.
+  if (side == 0) side = coarse_at(p, nullptr) < 0 ? -1 : 1;
+  s.distance = side * std::max(lower_bound(p), floor);
+  if (far_at > 0 && s.distance >= far_at) return s;
   Eigen::Vector3d grad;
-  const double coarse = coarse_at(p, &grad);
-  if (side == 0) side = coarse < 0 ? -1 : 1;
-  s.distance = side * std::max(std::abs(coarse), floor);
-  // The coarse gradient: outward, as the fine one.
+  coarse_at(p, &grad);
   const double norm = grad.norm();
   s.normal = norm > 0 ? Eigen::Vector3d(grad / norm) : Eigen::Vector3d::UnitZ();
   return s;

@@ -91,7 +91,7 @@ struct ContactSettings {
   int max_contacts = 24;            ///< contacts past this many are reduced per normal direction
   /// Contacts are collected this much beyond a substep's reach and reused (their distances moved with the body)
   /// while the body's motion since stays within it: a body at rest is not re-detected every substep, m.
-  double reuse_margin = 5e-5;
+  double reuse_margin = 1e-4;
 };
 
 /// The moving state of a body: pose (world ← body: p_world = rotation·p + position) and the velocity of the body
@@ -127,12 +127,17 @@ class ContactWorkspace {
  private:
   friend void step_body(const RigidBody&, BodyState&, const Vector6d&, const std::vector<StaticShape>&,
                         const ContactSettings&, ContactWorkspace&);
-  // Collects the contacts of every body point within `reach` of a shape or the ground into contacts_, reduced.
-  void detect(const SurfacePoints& surface, const Eigen::Matrix3d& rot, const Eigen::Vector3d& pos, double reach,
+  // How far the points of a sphere (cluster or group) can reach in a substep: lin + ang · (|centre| + radius), m.
+  struct Reach {
+    double lin, ang;
+    double operator()(const SurfacePoints::Sphere& s) const { return lin + ang * (s.centre.norm() + s.radius); }
+  };
+  // Collects the contacts of every body point within reach of a shape or the ground into contacts_, reduced.
+  void detect(const SurfacePoints& surface, const Eigen::Matrix3d& rot, const Eigen::Vector3d& pos, const Reach& reach,
               const std::vector<StaticShape>& shapes, const ContactSettings& settings);
   double travel_ = 0.0;              // bound on how far any body point has moved since reset, m
   double detected_travel_ = -1.0;    // travel_ at the last detection (−1: none yet)
-  double detected_reach_ = 0.0;      // the reach contacts were collected within then
+  double detected_reach_ = 0.0;      // the smallest reach contacts were collected within then (at the origin)
   std::vector<double> detected_distance_;     // per contact: its distance then
   std::vector<Eigen::Vector3d> detected_point_;  // per contact: its world point then
   std::vector<double> lambda_;                   // per contact: normal and two friction impulses, warm start

@@ -55,8 +55,8 @@ class SignedDistanceField {
   SignedDistanceField(const SignedDistanceField&) = delete;
   SignedDistanceField& operator=(const SignedDistanceField&) = delete;
 
-  /// Signed distance and normal at p: fine within the band, else the coarse lower bound with its sign. A point the
-  /// fine grid puts farther than `far` from the surface gets that bound at once, without the coarse lookup.
+  /// Signed distance and normal at p: fine within the band, else a lower bound of the distance with its sign. A
+  /// point known to be at least `far` (> 0) from the surface gets that bound at once, with no normal.
   SdfSample query(const Eigen::Vector3d& p, double far = 0.0, SdfCursor* cursor = nullptr) const;
   /// A lower bound of the unsigned distance from p to the surface, from the coarse grid alone (cheap).
   double lower_bound(const Eigen::Vector3d& p) const;
