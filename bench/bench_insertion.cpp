@@ -3,12 +3,14 @@
 // socket modes beside the paper's. The upstream stages (precedence to motion) run once through the pipeline and
 // are not timed.
 // Usage: build/bin/bench_insertion [--workers K] [--only ASSEMBLY] [--cache DIR] [--trials N] [--envs N]
-//        [--trace TASK] [--task TASK] [--friction MU]
+//        [--trace TASK] [--task TASK] [--friction MU] [--random] [--plans NAME=DIR,...]
 //        (--trace prints one open-loop episode of that task, action by action, instead of the tables; --task times
-//        the environments on that task alone.)
+//        the environments on that task alone; --random times actions drawn from N(0, 1), as an untrained policy
+//        explores, instead of open loop.)
 #include <sys/resource.h>
 
 #include <chrono>
+#include <cmath>
 #include <iostream>
 #include <cstdio>
 #include <cstring>
@@ -17,6 +19,7 @@
 
 #include "bench_common.h"
 #include "tandem/planner/format.h"
+#include "tandem/planner/random.h"
 #include "tandem/sim/insertion.h"
 
 using namespace tandem::planner;
@@ -95,6 +98,8 @@ int main(int argc, char** argv) {
   std::string only, cache;
   std::size_t trials = 1024, envs = 1024;
   long trace_task = -1, only_task = -1;
+  bool random_actions = false;
+  std::string plans;
   double friction = InsertionSettings{}.contact.friction;
   for (int i = 1; i + 1 < argc; ++i) {
     if (!std::strcmp(argv[i], "--only")) only = argv[i + 1];
@@ -104,9 +109,28 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--trace")) trace_task = std::atol(argv[i + 1]);
     if (!std::strcmp(argv[i], "--task")) only_task = std::atol(argv[i + 1]);
     if (!std::strcmp(argv[i], "--friction")) friction = std::atof(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--plans")) plans = argv[i + 1];
   }
-  const auto root = tandem::bench::fabrica_root(argv[0]);
+  for (int i = 1; i < argc; ++i)
+    if (!std::strcmp(argv[i], "--random")) random_actions = true;
+  // The rows: plan folders NAME=DIR given, else the five shared assemblies planned through motion.
+  struct Row {
+    std::string name;
+    double paper = -1;
+    std::filesystem::path plan;
+  };
+  std::vector<Row> rows;
+  for (std::size_t at = 0; at < plans.size();) {
+    const std::size_t end = std::min(plans.find(',', at), plans.size());
+    const std::string item = plans.substr(at, end - at);
+    const std::size_t eq = item.find('=');
+    rows.push_back({item.substr(0, eq), -1, item.substr(eq + 1)});
+    at = end + 1;
+  }
+  const auto root = rows.empty() ? tandem::bench::fabrica_root(argv[0]) : std::filesystem::path("-");
   if (root.empty()) return 77;
+  if (rows.empty())
+    for (const Paper& paper : kPaper) rows.push_back({paper.name, paper.open_loop, {}});
   ThreadPoolExecutor executor(workers);
   InsertionSettings settings;
   settings.contact.friction = friction;
@@ -118,14 +142,19 @@ int main(int argc, char** argv) {
         "| assembly | steps | scene s | scene MB | env-steps/s (%zu envs) | peak RSS MB | open loop %% (subassembly) "
         "| open loop %% (predecessor) | paper %% |\n|---|---|---|---|---|---|---|---|---|\n",
         envs);
-  for (const Paper& paper : kPaper) {
+  for (const Row& paper : rows) {
     if (!only.empty() && only != paper.name) continue;
     tandem::pipeline::PlanResult plan;
     try {
-      plan = tandem::bench::cached_upstream(root / paper.name, "motion", "panda", cache,
-                                            {"precedence", "grasps", "sequence", "fixture", "motion"}, executor);
+      if (paper.plan.empty()) {
+        plan = tandem::bench::cached_upstream(root / paper.name, "motion", "panda", cache,
+                                              {"precedence", "grasps", "sequence", "fixture", "motion"}, executor);
+      } else {
+        plan = tandem::pipeline::read_plan(paper.plan, {}, executor);
+        if (!plan.get<MotionResult>("motion")) throw std::runtime_error(plan.error);
+      }
     } catch (const std::exception& e) {
-      std::printf("| %s | upstream failed: %s |\n", paper.name, std::string(e.what()).substr(0, 160).c_str());
+      std::printf("| %s | upstream failed: %s |\n", paper.name.c_str(), std::string(e.what()).substr(0, 160).c_str());
       continue;
     }
     const Assembly& a = *plan.assembly();
@@ -154,16 +183,28 @@ int main(int argc, char** argv) {
                                          : std::make_shared<const InsertionScene>(a, w, one, settings, executor);
         InsertionEnv env(timed, envs, 1);
         env.reset(executor);
-        for (int k = 0; k < settings.episode_steps; ++k) env.step(nullptr, executor);
+        // Open loop, or (--random) actions drawn from N(0, 1) as an untrained policy explores.
+        std::vector<float> noise(3 * envs);
+        SplitMix rng(11);
+        auto act = [&]() -> const float* {
+          if (!random_actions) return nullptr;
+          for (std::size_t i = 0; i < noise.size(); i += 2) {
+            const double r = std::sqrt(-2 * std::log(1 - rng.uniform())), u = 2 * M_PI * rng.uniform();
+            noise[i] = static_cast<float>(r * std::cos(u));
+            if (i + 1 < noise.size()) noise[i + 1] = static_cast<float>(r * std::sin(u));
+          }
+          return noise.data();
+        };
+        for (int k = 0; k < settings.episode_steps; ++k) env.step(act(), executor);
         std::vector<double> rates;
         for (int episode = 0; episode < 3; ++episode) {
           const std::uint64_t before = env.env_steps();
           t0 = std::chrono::steady_clock::now();
-          for (int k = 0; k < settings.episode_steps; ++k) env.step(nullptr, executor);
+          for (int k = 0; k < settings.episode_steps; ++k) env.step(act(), executor);
           rates.push_back((env.env_steps() - before) / since(t0));
         }
         steps_per_s = tandem::bench::median(rates);
-        std::fprintf(stderr, "%s: %.0f points tested per env-step\n", paper.name,
+        std::fprintf(stderr, "%s: %.0f points tested per env-step\n", paper.name.c_str(),
                      static_cast<double>(env.points_tested()) / env.env_steps());
         scene_mb = scene->memory_bytes() / 1e6;
       }
@@ -174,8 +215,9 @@ int main(int argc, char** argv) {
           100 * evaluate_insertion(scene, open_loop, trials, 0, executor, cancel, quiet).rate();
     }
     if (trace_task >= 0) continue;
-    std::printf("| %s | %zu | %.2f | %.0f | %.0f | %.0f | %.2f | %.2f | %.2f |\n", paper.name, steps, scene_s,
-                scene_mb, steps_per_s, peak_rss_mb(), rate[0], rate[1], paper.open_loop);
+    std::printf("| %s | %zu | %.2f | %.0f | %.0f | %.0f | %.2f | %.2f | %s |\n", paper.name.c_str(), steps, scene_s,
+                scene_mb, steps_per_s, peak_rss_mb(), rate[0], rate[1],
+                paper.paper < 0 ? "—" : format("%.2f", paper.paper).c_str());
     std::fflush(stdout);
   }
   return 0;

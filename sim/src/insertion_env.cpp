@@ -43,30 +43,54 @@ Eigen::Vector3d rotation_vector(const Eigen::Matrix3d& r) {
 InsertionScene::InsertionScene(const planner::Assembly& assembly, const planner::Workcell& workcell,
                                std::vector<InsertionTask> tasks, const InsertionSettings& settings,
                                planner::Executor& executor)
-    : settings_(settings), tasks_(std::move(tasks)) {
-  if (tasks_.empty()) throw InputError("insertion: no tasks");
+    : InsertionScene({{assembly.dir.filename().string(), &assembly, &workcell, std::move(tasks)}}, settings,
+                     executor) {}
+
+InsertionScene::InsertionScene(const std::vector<InsertionSource>& sources, const InsertionSettings& settings,
+                               planner::Executor& executor)
+    : settings_(settings) {
   if (settings_.substeps < 1 || !(settings_.action_period > 0) || settings_.episode_steps < 1)
     throw InputError("insertion: need substeps ≥ 1, a positive action period and episode steps ≥ 1");
   settings_.contact.dt = settings_.action_period / settings_.substeps;
-  for (const auto& t : tasks_)
-    for (const auto& s : t.socket)
-      if (std::find(part_ids_.begin(), part_ids_.end(), s) == part_ids_.end()) part_ids_.push_back(s);
-  std::sort(part_ids_.begin(), part_ids_.end());
+  // Per source, its socket parts' fields (part ids are "source/part" across sources).
+  struct Task {
+    const InsertionSource* source;
+    std::size_t index;
+  };
+  std::vector<Task> all;
   std::vector<std::unique_ptr<planner::SolidQuery>> solids;
-  for (const auto& id : part_ids_) {
-    const planner::Part* part = assembly.find(id);
-    if (!part) throw InputError("insertion: socket part '" + id + "' is not in the assembly");
-    fields_.push_back(std::make_unique<SignedDistanceField>(part->mesh, settings_.sdf, executor));
-    solids.push_back(std::make_unique<planner::SolidQuery>(part->mesh));
+  for (std::size_t k = 0; k < sources.size(); ++k) {
+    const InsertionSource& src = sources[k];
+    if (!src.assembly || !src.workcell) throw InputError("insertion: source '" + src.name + "' has no assembly or workcell");
+    source_names_.push_back(src.name);
+    std::vector<std::string> ids;
+    for (const auto& t : src.tasks)
+      for (const auto& s : t.socket)
+        if (std::find(ids.begin(), ids.end(), s) == ids.end()) ids.push_back(s);
+    std::sort(ids.begin(), ids.end());
+    for (const auto& id : ids) {
+      const planner::Part* part = src.assembly->find(id);
+      if (!part) throw InputError("insertion: socket part '" + id + "' is not in " + src.name);
+      part_ids_.push_back(src.name + "/" + id);
+      fields_.push_back(std::make_unique<SignedDistanceField>(part->mesh, settings_.sdf, executor));
+      solids.push_back(std::make_unique<planner::SolidQuery>(part->mesh));
+    }
+    for (std::size_t i = 0; i < src.tasks.size(); ++i) {
+      all.push_back({&src, i});
+      tasks_.push_back(src.tasks[i]);
+      task_source_.push_back(k);
+    }
   }
-  const planner::Gripper& gripper = workcell.move().gripper;
+  if (tasks_.empty()) throw InputError("insertion: no tasks");
   bodies_.resize(tasks_.size());
   shapes_.resize(tasks_.size());
   clearances_.assign(tasks_.size(), -1.0);
   executor.parallel_for(tasks_.size(), [&](std::size_t k) {
     const InsertionTask& t = tasks_[k];
-    const planner::Part* plug = assembly.find(t.plug);
-    if (!plug) throw InputError("insertion: plug '" + t.plug + "' is not in the assembly");
+    const InsertionSource& src = *all[k].source;
+    const planner::Part* plug = src.assembly->find(t.plug);
+    if (!plug) throw InputError("insertion: plug '" + t.plug + "' is not in " + src.name);
+    const planner::Gripper& gripper = src.workcell->move().gripper;
     // Body frame: the plug's axes with the origin at the fingertip centre; the plug, hand and fingers are one body
     // (the reference welds the plug to the hand and fixes the fingers, finger_opening more open than the grasp).
     const Eigen::Isometry3d plug_to_body(Eigen::Translation3d(-t.fingertip));
@@ -81,7 +105,8 @@ InsertionScene::InsertionScene(const planner::Assembly& assembly, const planner:
     }
     bodies_[k] = make_body(cluster_points(std::move(points)), t.inertia);
     for (const auto& s : t.socket) {
-      const int tag = static_cast<int>(std::find(part_ids_.begin(), part_ids_.end(), s) - part_ids_.begin());
+      const std::string id = src.name + "/" + s;
+      const int tag = static_cast<int>(std::find(part_ids_.begin(), part_ids_.end(), id) - part_ids_.begin());
       shapes_[k].push_back({fields_[static_cast<std::size_t>(tag)].get(), t.socket_pose, tag});
     }
     // Clearance at the assembled pose: exact distances (CGAL) from the plug's side points to each socket part.
@@ -123,6 +148,7 @@ struct InsertionEnv::Impl {
     Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // socket displacement ε, world
     BodyState body;
     Eigen::Matrix3d target_rotation = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d target = Eigen::Vector3d::Zero();  // the last impedance target (PLAI integrates it)
     std::vector<StaticShape> shapes;  // the task's, displaced by ε
     ContactWorkspace workspace;
     std::uint64_t points_tested = 0;
@@ -152,6 +178,7 @@ struct InsertionEnv::Impl {
     e.body.rotation = t.plug_start.linear();
     e.body.position = t.plug_start * t.fingertip;
     e.target_rotation = e.body.rotation;
+    e.target = e.body.position;
     e.shapes = scene->shapes(e.task);
     for (StaticShape& s : e.shapes) s.pose.pretranslate(e.offset);
     e.workspace.reset();
@@ -182,8 +209,10 @@ struct InsertionEnv::Impl {
     const Eigen::Vector3d a =
         actions ? Eigen::Vector3d(actions[3 * i], actions[3 * i + 1], actions[3 * i + 2]) : Eigen::Vector3d::Zero();
     const Eigen::Vector3d delta = t.frame.target_delta(a, plug_point(e), s.action_scale, actions == nullptr);
+    e.target = next_target(s.target, t.frame, e.target, e.body.position, delta);
     Vector6d spring, damper;
-    spring << s.stiffness * delta, s.rot_stiffness * rotation_vector(e.target_rotation * e.body.rotation.transpose());
+    spring << s.stiffness * (s.target.plai ? Eigen::Vector3d(e.target - e.body.position) : delta),
+        s.rot_stiffness * rotation_vector(e.target_rotation * e.body.rotation.transpose());
     auto damping = [&] {
       damper << -s.damping * e.body.velocity, -s.rot_damping * e.body.angular_velocity;
     };
@@ -249,9 +278,14 @@ InsertionEnv::~InsertionEnv() = default;
 std::size_t InsertionEnv::size() const { return impl_->envs.size(); }
 std::size_t InsertionEnv::task_of(std::size_t env) const { return impl_->envs.at(env).task; }
 
-const InsertionBatch& InsertionEnv::reset(planner::Executor& executor) {
+const InsertionBatch& InsertionEnv::reset(planner::Executor& executor) { return restart(0, executor); }
+
+std::uint64_t InsertionEnv::episode() const { return impl_->envs.front().episode; }
+const InsertionBatch& InsertionEnv::batch() const { return impl_->batch; }
+
+const InsertionBatch& InsertionEnv::restart(std::uint64_t episode, planner::Executor& executor) {
   impl_->for_chunks(executor, [&](std::size_t i) {
-    impl_->envs[i].episode = 0;
+    impl_->envs[i].episode = episode;
     impl_->start_episode(i);
     impl_->observe(i);
     impl_->batch.done[i] = 0;
@@ -372,6 +406,7 @@ nlohmann::json insertion_json(const InsertionScene& scene, const std::vector<Ins
     const Eigen::Vector3d d = (t.frame.goal - t.frame.start).normalized();
     const double c = scene.clearance(k);
     tasks.push_back({{"index", k},
+                     {"assembly", scene.source_of(k)},
                      {"step", t.step},
                      {"motion_task", t.motion_task},
                      {"plug", t.plug},

@@ -60,6 +60,13 @@ Eigen::Vector3d PathFrame::target_delta(const Eigen::Vector3d& action, const Eig
   return scale_m * (to_world(a) + residual);
 }
 
+Eigen::Vector3d next_target(const TargetRule& rule, const PathFrame& frame, const Eigen::Vector3d& last,
+                            const Eigen::Vector3d& fingertip, const Eigen::Vector3d& delta) {
+  if (!rule.plai) return fingertip + delta;
+  const Eigen::Vector3d lead = frame.rotation * (last + delta - fingertip);
+  return fingertip + frame.rotation.transpose() * lead.cwiseMax(-rule.plai_clip).cwiseMin(rule.plai_clip);
+}
+
 namespace {
 
 // The plug's direct predecessor in most contact with it (most contact points on the edge), ties by id; empty when

@@ -149,6 +149,58 @@ std::vector<Eigen::Vector3d> sample_surface(const planner::TriMesh& mesh, const 
   return out;
 }
 
+namespace {
+
+// The vertices of the convex hull of a cluster's points when they lie in one plane (within 0.1 µm), as indices into
+// `pts` (Andrew's monotone chain in the plane); empty when they do not.
+std::vector<int> planar_hull(const std::vector<Eigen::Vector3d>& pts, int begin, int end) {
+  const int n = end - begin;
+  if (n < 3) {
+    std::vector<int> all;
+    for (int i = begin; i < end; ++i) all.push_back(i);
+    return all;
+  }
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (int i = begin; i < end; ++i) centre += pts[static_cast<std::size_t>(i)];
+  centre /= n;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (int i = begin; i < end; ++i) {
+    const Eigen::Vector3d d = pts[static_cast<std::size_t>(i)] - centre;
+    cov += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  const Eigen::Vector3d normal = es.eigenvectors().col(0), u = es.eigenvectors().col(2), v = normal.cross(u);
+  for (int i = begin; i < end; ++i)
+    if (std::abs(normal.dot(pts[static_cast<std::size_t>(i)] - centre)) > 1e-7) return {};
+  std::vector<std::pair<Eigen::Vector2d, int>> q;
+  for (int i = begin; i < end; ++i) {
+    const Eigen::Vector3d d = pts[static_cast<std::size_t>(i)] - centre;
+    q.push_back({Eigen::Vector2d(d.dot(u), d.dot(v)), i});
+  }
+  std::sort(q.begin(), q.end(), [](const auto& a, const auto& b) {
+    return a.first.x() < b.first.x() || (a.first.x() == b.first.x() && a.first.y() < b.first.y());
+  });
+  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+  };
+  std::vector<std::pair<Eigen::Vector2d, int>> h(2 * q.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2].first, h[k - 1].first, q[i].first) <= 1e-14) --k;
+    h[k++] = q[i];
+  }
+  for (std::size_t i = q.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross(h[k - 2].first, h[k - 1].first, q[i].first) <= 1e-14) --k;
+    h[k++] = q[i];
+  }
+  std::vector<int> out;
+  for (std::size_t i = 0; i + 1 < k; ++i) out.push_back(h[i].second);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
 SurfacePoints cluster_points(std::vector<Eigen::Vector3d> points, int cluster_size, int group_size) {
   SurfacePoints out;
   cluster_size = std::max(1, cluster_size);
@@ -157,6 +209,12 @@ SurfacePoints cluster_points(std::vector<Eigen::Vector3d> points, int cluster_si
   for (const auto& p : points) {
     out.max_radius = std::max(out.max_radius, p.norm());
     out.box.extend(p);
+  }
+  out.hull_begin.push_back(0);
+  for (const auto& c : out.clusters) {
+    const std::vector<int> h = planar_hull(points, c.begin, c.end);
+    out.hull.insert(out.hull.end(), h.begin(), h.end());
+    out.hull_begin.push_back(static_cast<int>(out.hull.size()));
   }
   out.points = std::move(points);
   return out;
@@ -304,7 +362,14 @@ void ContactWorkspace::detect(const SurfacePoints& surface, const Eigen::Matrix3
           } else {
             double nearest = std::numeric_limits<double>::infinity();
             const std::size_t cluster_first = contacts.size();
-            for (int i = c.begin; i < c.end; ++i) {
+            // A planar cluster over a planar stretch of surface: the hull's vertices stand for all its points.
+            const int* hull = surface.hull.data() + surface.hull_begin[static_cast<std::size_t>(k)];
+            const int hull_size = surface.hull_begin[static_cast<std::size_t>(k) + 1] -
+                                  surface.hull_begin[static_cast<std::size_t>(k)];
+            const bool flat = hull_size > 0 && shape.field->plane_at(r_sb * c.centre + x_sb, c.radius) >= 0;
+            const int count = flat ? hull_size : c.end - c.begin;
+            for (int j = 0; j < count; ++j) {
+              const int i = flat ? hull[j] : c.begin + j;
               const Eigen::Vector3d& p = surface.points[static_cast<std::size_t>(i)];
               const SdfSample q = shape.field->query(r_sb * p + x_sb, reach, &cursor);
               ++ws.points_tested_;

@@ -62,6 +62,7 @@ struct SignedDistanceField::Mesh {
   std::vector<Eigen::Vector3d> face_n, vertex_n;
   std::vector<std::array<Eigen::Vector3d, 3>> edge_n;  // per face: edges v0v1, v1v2, v2v0
   std::vector<planner::Aabb> face_box;
+  std::vector<std::array<int, 3>> neighbour;  // per face: the face across edges v0v1, v1v2, v2v0 (−1: none)
 
   explicit Mesh(const planner::TriMesh& m) : v(m.vertices), f(m.faces) {
     face_n.resize(f.size());
@@ -83,10 +84,20 @@ struct SignedDistanceField::Mesh {
       }
     }
     edge_n.resize(f.size());
+    std::map<std::pair<int, int>, std::array<int, 2>> edge_faces;
     for (std::size_t i = 0; i < f.size(); ++i)
       for (int k = 0; k < 3; ++k) {
         const int a = f[i][k], b = f[i][(k + 1) % 3];
         edge_n[i][k] = edge_sum[{std::min(a, b), std::max(a, b)}];
+        auto& slot = edge_faces.try_emplace({std::min(a, b), std::max(a, b)}, std::array<int, 2>{-1, -1}).first->second;
+        slot[slot[0] < 0 ? 0 : 1] = static_cast<int>(i);
+      }
+    neighbour.resize(f.size());
+    for (std::size_t i = 0; i < f.size(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        const int a = f[i][k], b = f[i][(k + 1) % 3];
+        const auto& faces = edge_faces.at({std::min(a, b), std::max(a, b)});
+        neighbour[i][k] = faces[0] == static_cast<int>(i) ? faces[1] : faces[0];
       }
   }
 
@@ -168,6 +179,73 @@ SignedDistanceField::SignedDistanceField(const planner::TriMesh& mesh, const Sdf
           buckets_[(static_cast<std::size_t>(k) * buckets_n_.y() + j) * buckets_n_.x() + i].push_back(
               static_cast<int>(t));
   }
+  find_planes();
+}
+
+namespace {
+
+// The plane (unit normal, offset) of a triangle, or nullopt for a degenerate one.
+bool plane_of(const std::vector<Eigen::Vector3d>& v, const std::array<int, 3>& t, Eigen::Vector3d& n, double& d) {
+  const Eigen::Vector3d c = (v[t[1]] - v[t[0]]).cross(v[t[2]] - v[t[0]]);
+  if (!(c.norm() > 0)) return false;
+  n = c.normalized();
+  d = n.dot(v[t[0]]);
+  return true;
+}
+
+bool in_plane(const std::vector<Eigen::Vector3d>& v, const std::array<int, 3>& t, const Eigen::Vector3d& n, double d) {
+  Eigen::Vector3d m;
+  double e;
+  return plane_of(v, t, m, e) && m.dot(n) > 1 - 1e-12 && std::abs(e - d) < 1e-9 &&
+         std::abs(n.dot(v[t[0]]) - d) < 1e-9 && std::abs(n.dot(v[t[1]]) - d) < 1e-9 &&
+         std::abs(n.dot(v[t[2]]) - d) < 1e-9;
+}
+
+}  // namespace
+
+void SignedDistanceField::find_planes() {
+  // A bucket is planar when all its triangles (those within the band of it) lie in one plane and every neighbour
+  // across their edges does too: no edge of the surface comes within the band, so the distance there is the
+  // distance to that plane.
+  std::map<std::array<long long, 4>, int> ids;
+  bucket_plane_.assign(buckets_.size(), -1);
+  for (std::size_t b = 0; b < buckets_.size(); ++b) {
+    const auto& tris = buckets_[b];
+    if (tris.empty()) continue;
+    Eigen::Vector3d n;
+    double d;
+    if (!plane_of(mesh_->v, mesh_->f[static_cast<std::size_t>(tris[0])], n, d)) continue;
+    bool planar = true;
+    for (const int t : tris) {
+      planar = planar && in_plane(mesh_->v, mesh_->f[static_cast<std::size_t>(t)], n, d);
+      for (int k = 0; k < 3 && planar; ++k) {
+        const int o = mesh_->neighbour[static_cast<std::size_t>(t)][k];
+        planar = o >= 0 && in_plane(mesh_->v, mesh_->f[static_cast<std::size_t>(o)], n, d);
+      }
+      if (!planar) break;
+    }
+    if (!planar) continue;
+    const std::array<long long, 4> key{std::llround(n.x() * 1e6), std::llround(n.y() * 1e6), std::llround(n.z() * 1e6),
+                                       std::llround(d * 1e7)};
+    bucket_plane_[b] = ids.try_emplace(key, static_cast<int>(ids.size())).first->second;
+  }
+}
+
+int SignedDistanceField::plane_at(const Eigen::Vector3d& centre, double radius) const {
+  const double bucket = kBucket * kCells * options_.fine_cell;
+  const Eigen::Array3d lo = (centre.array() - radius - fine_origin_.array()) / bucket;
+  const Eigen::Array3d hi = (centre.array() + radius - fine_origin_.array()) / bucket;
+  if ((lo < 0).any() || (hi >= buckets_n_.array().cast<double>()).any()) return -1;
+  const Eigen::Array3i a = lo.floor().cast<int>(), b = hi.floor().cast<int>();
+  int id = -2;
+  for (int k = a.z(); k <= b.z(); ++k)
+    for (int j = a.y(); j <= b.y(); ++j)
+      for (int i = a.x(); i <= b.x(); ++i) {
+        const int p = bucket_plane_[(static_cast<std::size_t>(k) * buckets_n_.y() + j) * buckets_n_.x() + i];
+        if (p < 0 || (id != -2 && p != id)) return -1;
+        id = p;
+      }
+  return id;
 }
 
 SignedDistanceField::~SignedDistanceField() = default;
@@ -316,54 +394,55 @@ double SignedDistanceField::coarse_at(const Eigen::Vector3d& p, Eigen::Vector3d*
 
 double SignedDistanceField::lower_bound(const Eigen::Vector3d& p) const {
   // The nearest coarse node's exact distance less the way to it (distance is 1-Lipschitz).
-  const double hc = options_.coarse_cell;
-  const Eigen::Vector3d g = (p - coarse_origin_) / hc;
-  const Eigen::Array3i n = g.array().round().cast<int>();
-  if ((n < 0).any() || (n >= coarse_n_.array()).any())
+  const double inv = 1.0 / options_.coarse_cell;
+  const double gx = (p.x() - coarse_origin_.x()) * inv, gy = (p.y() - coarse_origin_.y()) * inv,
+               gz = (p.z() - coarse_origin_.z()) * inv;
+  const long nx = std::lround(gx), ny = std::lround(gy), nz = std::lround(gz);
+  if (nx < 0 || ny < 0 || nz < 0 || nx >= coarse_n_.x() || ny >= coarse_n_.y() || nz >= coarse_n_.z())
     return ((box_.min - p).cwiseMax(p - box_.max).cwiseMax(0.0)).norm();
-  const double node = coarse_[(static_cast<std::size_t>(n.z()) * coarse_n_.y() + n.y()) * coarse_n_.x() + n.x()];
-  return std::max(0.0, std::abs(node) - hc * (g.array() - n.cast<double>()).matrix().norm());
+  const double node = coarse_[(static_cast<std::size_t>(nz) * coarse_n_.y() + ny) * coarse_n_.x() + nx];
+  const double ex = gx - nx, ey = gy - ny, ez = gz - nz;
+  return std::max(0.0, std::abs(node) - options_.coarse_cell * std::sqrt(ex * ex + ey * ey + ez * ez));
 }
 
 SdfSample SignedDistanceField::query(const Eigen::Vector3d& p, double far_at, SdfCursor* cursor) const {
-  const double h = options_.fine_cell;
-  const Eigen::Vector3d g = (p - fine_origin_) / h;
-  const Eigen::Array3i cell = g.array().floor().cast<int>();
-  const Eigen::Array3i bc = cell / kCells;
+  const double inv = 1.0 / options_.fine_cell, h = options_.fine_cell;
+  const double gx = (p.x() - fine_origin_.x()) * inv, gy = (p.y() - fine_origin_.y()) * inv,
+               gz = (p.z() - fine_origin_.z()) * inv;
   SdfSample s;
   // Beyond the band the fine grid still knows the side and that the distance is at least band − one cell diagonal
   // (a bound of 0 would freeze an approaching point: a speculative contact lets it close only the distance it is
   // given); outside the fine grid the point is outside, farther from the mesh's box than the band.
   double floor = 0.0;
   int side = 0;  // +1 outside, −1 inside, 0 unknown (a refused block: the coarse grid decides)
-  if ((cell >= 0).all() && (bc < blocks_n_.array()).all()) {
+  const int cx = static_cast<int>(std::floor(gx)), cy = static_cast<int>(std::floor(gy)),
+            cz = static_cast<int>(std::floor(gz));
+  const int bx = cx >> 3, by = cy >> 3, bz = cz >> 3;  // kCells = 8
+  if (cx >= 0 && cy >= 0 && cz >= 0 && bx < blocks_n_.x() && by < blocks_n_.y() && bz < blocks_n_.z()) {
     std::int32_t id;
     const Block* data;
-    if (cursor && (cursor->block == bc).all()) {
+    if (cursor && cursor->block.x() == bx && cursor->block.y() == by && cursor->block.z() == bz) {
       id = cursor->id;
       data = static_cast<const Block*>(cursor->data);
     } else {
-      id = block(bc.x(), bc.y(), bc.z());
+      id = block(bx, by, bz);
       data = id >= 0 ? blocks_[static_cast<std::size_t>(id)].get() : nullptr;
-      if (cursor) *cursor = {bc, id, data};
+      if (cursor) *cursor = {Eigen::Array3i(bx, by, bz), id, data};
     }
     if (id == kEmptyOut || id == kEmptyIn) {
       floor = options_.fine_band - std::sqrt(3.0) * h;
       side = id == kEmptyIn ? -1 : 1;
     } else if (id >= 0) {
-      const Block& b = *data;
-      const Eigen::Array3i l = cell - bc * kCells;
-      const Eigen::Array3d u = g.array() - cell.cast<double>();
-      const int n0 = (l.z() * kNodes + l.y()) * kNodes + l.x();
+      const int n0 = ((cz & 7) * kNodes + (cy & 7)) * kNodes + (cx & 7);
       constexpr int dy = kNodes, dz = kNodes * kNodes;
-      const std::int16_t v[8] = {b.d[n0],          b.d[n0 + 1],          b.d[n0 + dy],      b.d[n0 + dy + 1],
-                                 b.d[n0 + dz],     b.d[n0 + dz + 1],     b.d[n0 + dz + dy], b.d[n0 + dz + dy + 1]};
+      const std::int16_t* d = data->d.data() + n0;
+      const std::int16_t v[8] = {d[0], d[1], d[dy], d[dy + 1], d[dz], d[dz + 1], d[dz + dy], d[dz + dy + 1]};
       const std::int16_t* outer = std::find_if(v, v + 8, [](std::int16_t x) { return far(x); });
       if (outer == v + 8) {
         const double corners[8] = {double(v[0]), double(v[1]), double(v[2]), double(v[3]),
                                    double(v[4]), double(v[5]), double(v[6]), double(v[7])};
         Eigen::Vector3d grad;
-        s.distance = detail::trilinear(corners, u.matrix(), &grad) * kUnit;
+        s.distance = detail::trilinear(corners, Eigen::Vector3d(gx - cx, gy - cy, gz - cz), &grad) * kUnit;
         const double norm = grad.norm();
         s.normal = norm > 0 ? Eigen::Vector3d(grad / norm) : Eigen::Vector3d::UnitZ();
         s.fine = true;

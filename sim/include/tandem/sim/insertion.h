@@ -29,6 +29,14 @@ const char* to_string(SocketMode mode);
 /// Parses the names of to_string; throws InputError naming `where` otherwise.
 SocketMode parse_socket_mode(const std::string& name, const std::string& where);
 
+/// How an action's displacement Δ becomes the impedance target: the measured fingertip plus Δ (the reference's
+/// simulation and training), or PLAI (paper §4.3), the last target plus Δ with its lead over the fingertip clipped
+/// per path-frame axis (the reference's real robot: "leaky PLAI", 10, 10 and 20 mm).
+struct TargetRule {
+  bool plai = false;
+  Eigen::Vector3d plai_clip = Eigen::Vector3d(0.01, 0.01, 0.02);  ///< m; path-frame x, y (lateral) and z (axial)
+};
+
 /// Settings of the insertion environment: the reference's values (docs/insertion.md); SI units.
 struct InsertionSettings {
   double stiffness = 1000.0;       ///< translational impedance about the fingertip centre, N/m
@@ -51,6 +59,7 @@ struct InsertionSettings {
   double plug_density = 1000.0;    ///< kg/m³, for the arm's task-space inertia (the reference's asset density)
   double armature = 0.01;          ///< added to each joint's diagonal of the mass matrix, kg·m²
   double finger_opening = 0.1;     ///< the fingers are simulated this much more open than the grasp (ratio)
+  TargetRule target;               ///< the reference's: measured fingertip + Δ
   ContactSettings contact;         ///< friction μ 0.75; dt is action_period / substeps
   SurfaceSampling plug_sampling;   ///< plug and finger points (1 mm, edges 0.25 mm)
   double hand_spacing = 2e-3;      ///< hand points, m
@@ -80,6 +89,11 @@ struct PathFrame {
                                bool open_loop) const;
 };
 
+/// The next impedance target (world, m) for an action displacement `delta` with the fingertip measured at
+/// `fingertip` and the previous target `last` (world, m), by `rule`.
+Eigen::Vector3d next_target(const TargetRule& rule, const PathFrame& frame, const Eigen::Vector3d& last,
+                            const Eigen::Vector3d& fingertip, const Eigen::Vector3d& delta);
+
 /// One insertion step of a plan as the environment simulates it; world frame, metres.
 struct InsertionTask {
   int step = 0;                      ///< sequence step (assembly order, 0-based)
@@ -107,19 +121,36 @@ std::vector<InsertionTask> insertion_tasks(const planner::Assembly& assembly, co
                                            const planner::MotionResult& motion, const planner::Workcell& workcell,
                                            SocketMode mode, const InsertionSettings& settings);
 
-/// The static data of a set of insertion tasks, built once and shared read-only by every environment: one distance
-/// field per socket part, one rigid body (plug, hand and fingers) per task. The fine bands fill in as episodes
-/// touch them (thread-safe).
+/// The insertion tasks of one plan with what they refer to: its assembly (the part meshes), its workcell (the move
+/// gripper) and a name for reports (the assembly folder's name).
+struct InsertionSource {
+  std::string name;
+  const planner::Assembly* assembly = nullptr;
+  const planner::Workcell* workcell = nullptr;
+  std::vector<InsertionTask> tasks;
+};
+
+/// The static data of a set of insertion tasks, from one plan or several (a generalist trains on all of them),
+/// built once and shared read-only by every environment: one distance field per socket part, one rigid body (plug,
+/// hand and fingers) per task. The fine bands fill in as episodes touch them (thread-safe). The sources' assemblies
+/// and workcells need not outlive it.
 class InsertionScene {
  public:
+  InsertionScene(const std::vector<InsertionSource>& sources, const InsertionSettings& settings,
+                 planner::Executor& executor);
+  /// One plan's tasks (named after its assembly folder).
   InsertionScene(const planner::Assembly& assembly, const planner::Workcell& workcell, std::vector<InsertionTask> tasks,
                  const InsertionSettings& settings, planner::Executor& executor);
+  /// Every source's tasks, in order.
   const std::vector<InsertionTask>& tasks() const { return tasks_; }
+  /// The name of the source a task came from.
+  const std::string& source_of(std::size_t task) const { return source_names_.at(task_source_.at(task)); }
+  const std::vector<std::string>& sources() const { return source_names_; }
   const InsertionSettings& settings() const { return settings_; }
   const RigidBody& body(std::size_t task) const { return bodies_.at(task); }
   /// The socket shapes of a task at their nominal (noise-free) poses; tags index socket_parts().
   const std::vector<StaticShape>& shapes(std::size_t task) const { return shapes_.at(task); }
-  /// Ids of the parts with a distance field.
+  /// "source/part" of each part with a distance field.
   const std::vector<std::string>& socket_parts() const { return part_ids_; }
   /// Per-side clearance found at the assembled pose (m): the median gap between the plug's sides (where the
   /// socket's normal is within 30° of perpendicular to the insertion) and the socket, over the side points within
@@ -131,6 +162,8 @@ class InsertionScene {
  private:
   InsertionSettings settings_;
   std::vector<InsertionTask> tasks_;
+  std::vector<std::size_t> task_source_;
+  std::vector<std::string> source_names_;
   std::vector<std::string> part_ids_;
   std::vector<std::unique_ptr<SignedDistanceField>> fields_;
   std::vector<RigidBody> bodies_;
@@ -161,6 +194,13 @@ class InsertionEnv {
   std::size_t task_of(std::size_t env) const;
   /// Starts a fresh episode in every environment.
   const InsertionBatch& reset(planner::Executor& executor);
+  /// Starts episode `episode` (its socket noise) in every environment: what a run resumed at an episode boundary
+  /// does, identical to having stepped there.
+  const InsertionBatch& restart(std::uint64_t episode, planner::Executor& executor);
+  /// The episode environment 0 is in (all environments run in step).
+  std::uint64_t episode() const;
+  /// What the last reset(), restart() or step() reported.
+  const InsertionBatch& batch() const;
   /// One action per environment (n×3, the policy's raw outputs), or nullptr for open loop.
   const InsertionBatch& step(const float* actions, planner::Executor& executor);
   /// Env-steps (actions) run so far and contact points tested (the cost of the physics).

@@ -29,6 +29,11 @@ struct SurfacePoints {
   using Cluster = Sphere;
   std::vector<Eigen::Vector3d> points;
   std::vector<Sphere> clusters, groups;
+  /// Per cluster whose points lie in one plane: the indices of its convex hull's vertices in that plane,
+  /// hull[hull_begin[k] .. hull_begin[k + 1]); against a surface that is one plane there the distance is affine, its
+  /// least value and every extreme lie at those vertices, so they alone are tested. Empty for a cluster that is not
+  /// planar.
+  std::vector<int> hull, hull_begin;
   planner::Aabb box;        ///< of the points, body frame
   double max_radius = 0.0;  ///< largest distance of a point from the body origin, m
 };

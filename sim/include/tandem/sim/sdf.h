@@ -60,6 +60,10 @@ class SignedDistanceField {
   SdfSample query(const Eigen::Vector3d& p, double far = 0.0, SdfCursor* cursor = nullptr) const;
   /// A lower bound of the unsigned distance from p to the surface, from the coarse grid alone (cheap).
   double lower_bound(const Eigen::Vector3d& p) const;
+  /// An id of the plane the surface is near the ball (centre, radius) (mesh frame, m) — every triangle within the
+  /// band of it lies in that plane and meets only coplanar neighbours, so the distance there is affine — or −1 when
+  /// it is not one plane (or the ball leaves the fine grid). Equal planes have equal ids.
+  int plane_at(const Eigen::Vector3d& centre, double radius) const;
   /// The mesh's bounding box (mesh frame).
   const planner::Aabb& box() const { return box_; }
   const SdfOptions& options() const { return options_; }
@@ -90,6 +94,7 @@ class SignedDistanceField {
   // Triangles near each bucket of 4³ blocks, for computing a block.
   Eigen::Vector3i buckets_n_;
   std::vector<std::vector<int>> buckets_;
+  std::vector<int> bucket_plane_;  // per bucket: the id of the one plane its triangles lie in, or −1
   mutable std::mutex compute_;
   mutable std::atomic<std::size_t> blocks_used_{0};
   mutable std::atomic<std::size_t> refused_{0};
@@ -97,6 +102,7 @@ class SignedDistanceField {
   std::unique_ptr<planner::SolidQuery> solid_;  // the exact inside test where the grids cannot tell the side
   std::int32_t block(int bi, int bj, int bk) const;
   bool side_of(const Eigen::Vector3d& p) const;  // true: inside
+  void find_planes();
   void compute_block(int bi, int bj, int bk, Block& out) const;
   double coarse_at(const Eigen::Vector3d& p, Eigen::Vector3d* gradient) const;
 };
