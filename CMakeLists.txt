@@ -39,11 +39,14 @@ find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
+# The insertion policies (learn/): libtorch from Debian's libtorch-dev.
+find_package(Torch REQUIRED)
 
 # Components in dependency order.
 add_subdirectory(planner)
 add_subdirectory(fixture)
 add_subdirectory(sim)
+add_subdirectory(learn)
 add_subdirectory(pipeline)
 add_subdirectory(idl)
 add_subdirectory(server)
@@ -52,7 +55,7 @@ add_subdirectory(client)
 # The Cyclone DDS client in C that integrators start from (README "DDS interface"); tests/interop runs it.
 add_subdirectory(examples/mes_client)
 
-# The layers depend one way: planner <- fixture, sim <- pipeline <- server, client. Configuring fails if a
+# The layers depend one way: planner <- fixture, sim <- learn <- pipeline <- server, client. Configuring fails if a
 # library links a layer above it.
 function(tandem_forbid_links target)
   get_target_property(direct ${target} LINK_LIBRARIES)
@@ -60,15 +63,16 @@ function(tandem_forbid_links target)
   foreach(lib IN LISTS direct interface)
     string(REGEX REPLACE "^tandem::" "tandem_" name "${lib}")
     if(name IN_LIST ARGN)
-      message(FATAL_ERROR "${target} links ${lib}: the layers run planner <- fixture, sim <- pipeline <- server, client")
+      message(FATAL_ERROR "${target} links ${lib}: the layers run planner <- fixture, sim <- learn <- pipeline <- server, client")
     endif()
   endforeach()
 endfunction()
-tandem_forbid_links(tandem_planner tandem_fixture tandem_sim tandem_pipeline tandem_server tandem_client tandem_idl)
-tandem_forbid_links(tandem_fixture tandem_sim tandem_pipeline tandem_server tandem_client tandem_idl)
-tandem_forbid_links(tandem_sim tandem_fixture tandem_pipeline tandem_server tandem_client tandem_idl)
+tandem_forbid_links(tandem_planner tandem_fixture tandem_sim tandem_learn tandem_pipeline tandem_server tandem_client tandem_idl)
+tandem_forbid_links(tandem_fixture tandem_sim tandem_learn tandem_pipeline tandem_server tandem_client tandem_idl)
+tandem_forbid_links(tandem_sim tandem_fixture tandem_learn tandem_pipeline tandem_server tandem_client tandem_idl)
+tandem_forbid_links(tandem_learn tandem_fixture tandem_pipeline tandem_server tandem_client tandem_idl)
 tandem_forbid_links(tandem_pipeline tandem_server tandem_client tandem_idl)
-tandem_forbid_links(tandem_client tandem_planner tandem_fixture tandem_sim tandem_pipeline tandem_server)
+tandem_forbid_links(tandem_client tandem_planner tandem_fixture tandem_sim tandem_learn tandem_pipeline tandem_server)
 
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)

@@ -8,5 +8,5 @@ add_library(tandem_pipeline
 )
 add_library(tandem::pipeline ALIAS tandem_pipeline)
 target_include_directories(tandem_pipeline PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(tandem_pipeline PUBLIC tandem::planner tandem::fixture tandem::sim PRIVATE assimp::assimp)
+target_link_libraries(tandem_pipeline PUBLIC tandem::planner tandem::fixture tandem::sim tandem::learn PRIVATE assimp::assimp)
 set_source_files_properties(src/pipeline.cpp PROPERTIES COMPILE_DEFINITIONS "TANDEM_VERSION=\"${PROJECT_VERSION}\"")

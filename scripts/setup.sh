@@ -16,6 +16,8 @@ PACKAGES=(
   libjs-three chromium
   # the stage-time chart of bench/paper_tables (README "Paper comparison")
   gnuplot-nox
+  # tandem::learn: PPO and TorchScript policies; the pthread OpenBLAS (the default alternatives are 3x slower)
+  libtorch-dev libopenblas0-pthread
 )
 
 missing=()

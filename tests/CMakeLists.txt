@@ -102,3 +102,7 @@ add_test(NAME docker_files COMMAND bash ${CMAKE_SOURCE_DIR}/docker/check.sh ${CM
 tandem_test(test_insertion test_insertion.cpp)
 target_link_libraries(test_insertion PRIVATE tandem::sim)
 add_dependencies(test_insertion tandem)
+# The insertion policies: PPO, policy.pt for plain libtorch, determinism and resume, `tandem train`.
+tandem_test(test_learn test_learn.cpp)
+target_link_libraries(test_learn PRIVATE tandem::learn ${TORCH_LIBRARIES})
+add_dependencies(test_learn tandem)

@@ -12,6 +12,7 @@
 #include "progress.h"
 #include "tandem/fixture/export.h"
 #include "tandem/planner/error.h"
+#include "tandem/planner/format.h"
 #include "tandem/planner/geometry/examples.h"
 #include "tandem/pipeline/insertion.h"
 #include "tandem/pipeline/pipeline.h"
@@ -56,6 +57,32 @@ int run_evaluate_command(const std::string& out, const PlanFolderOptions& folder
   std::filesystem::rename(tmp, file);
   std::printf("%s\n", tandem::sim::insertion_summary(doc).at("text").get<std::string>().c_str());
   std::printf("wrote %s\n", file.c_str());
+  return 0;
+}
+
+// `tandem train`: PPO on the insertion steps of one plan folder (an assembly specialist) or several (a generalist).
+int run_train_command(TrainRequest request, std::size_t workers) {
+  ThreadPoolExecutor executor(workers);
+  CancelToken cancel;
+  tandem::client::TerminalProgress progress;
+  const std::uint64_t per_epoch = request.ppo.envs * static_cast<std::uint64_t>(request.ppo.horizon);
+  const std::uint64_t total = (request.train.steps + per_epoch - 1) / per_epoch * per_epoch;
+  // The running success rate: the episodes of the last epochs that hold at least 1024 of them.
+  std::vector<std::pair<std::uint64_t, double>> recent;
+  const auto log = train_insertion_policy(request, executor, cancel, [&](const tandem::learn::TrainRecord& r) {
+    recent.emplace_back(r.episodes, r.success_rate * static_cast<double>(r.episodes));
+    std::uint64_t episodes = 0;
+    double successes = 0;
+    for (auto it = recent.rbegin(); it != recent.rend() && episodes < 1024; ++it) episodes += it->first, successes += it->second;
+    const std::string rate = episodes ? format("%.1f %%", 100 * successes / static_cast<double>(episodes)) : "-";
+    progress.progress("train", static_cast<double>(r.steps) / static_cast<double>(total),
+                      format("%.2fM of %.2fM env-steps, success %s, sigma %.2f, %.0f s", r.steps / 1e6, total / 1e6,
+                             rate.c_str(), r.sigma, r.seconds));
+  });
+  std::printf("trained %s: %llu env-steps in %.0f s; wrote %s/policy.pt and policy.json\n",
+              request.out.filename().c_str(),
+              static_cast<unsigned long long>(log.empty() ? 0 : log.back().steps),
+              log.empty() ? 0.0 : log.back().seconds, request.out.c_str());
   return 0;
 }
 
@@ -133,7 +160,8 @@ int main(int argc, char** argv) {
   InsertionRequest evaluate_request;
   std::size_t evaluate_workers = 0;
   evaluate->add_option("OUT_DIR", evaluate_out, "Output folder of `tandem plan --out` (through motion)")->required();
-  evaluate->add_option("--policy", evaluate_request.policy, "openloop, or a policy folder (policy.pt, policy.json)")
+  evaluate->add_option("--policy", evaluate_request.policy,
+                       "openloop, or a policy folder of `tandem train` (policy.pt, policy.json)")
       ->capture_default_str();
   evaluate->add_option("--trials", evaluate_request.trials, "Episodes in all, spread round-robin over the steps")
       ->capture_default_str();
@@ -148,6 +176,27 @@ int main(int argc, char** argv) {
   evaluate->add_option("--workcell", evaluate_folder.workcell, "The plan's workcell (default: report.json's)");
   evaluate->add_option("--workers", evaluate_workers, "Worker threads (0 = number of cores)")->capture_default_str();
 
+  auto* train = app.add_subcommand(
+      "train", "Train an insertion policy (PPO) on plan folders: one is an assembly specialist, several a generalist");
+  std::vector<std::string> train_plans;
+  std::string train_out, train_socket = "subassembly";
+  TrainRequest train_request;
+  std::size_t train_workers = 0;
+  train->add_option("OUT_DIR", train_plans, "Output folders of `tandem plan --out` (through motion)")->required();
+  train->add_option("--out", train_out, "The policy folder (policy.pt, policy.json, train.log, checkpoint.pt)")
+      ->required();
+  train->add_option("--steps", train_request.train.steps, "Env-steps in all (the reference's 1500 epochs)")
+      ->capture_default_str();
+  train->add_option("--envs", train_request.ppo.envs, "Environments stepped together")->capture_default_str();
+  train->add_option("--seed", train_request.train.seed, "Seed of the run")->capture_default_str();
+  train->add_option("--socket", train_socket, "subassembly or predecessor (as `tandem evaluate --socket`)")
+      ->capture_default_str();
+  train->add_option("--name", train_request.name, "The policy's name in reports (default: the folder's name)");
+  train->add_option("--checkpoint-seconds", train_request.train.checkpoint_seconds,
+                    "Least time between checkpoints (taken at episode boundaries)")
+      ->capture_default_str();
+  train->add_option("--workers", train_workers, "Worker threads (0 = number of cores)")->capture_default_str();
+
   tandem::client::DaemonCommands daemon_commands(app);
 
   try {
@@ -159,6 +208,13 @@ int main(int argc, char** argv) {
   if (daemon_commands.parsed()) return daemon_commands.run();
   try {
     if (plan->parsed()) return run_plan_command(dir, out, request, workers);
+    if (train->parsed()) {
+      for (const auto& p : train_plans) train_request.plans.push_back(p);
+      train_request.out = train_out;
+      train_request.socket = tandem::sim::parse_socket_mode(train_socket, "--socket");
+      for (int i = 0; i < argc; ++i) train_request.command += (i ? " " : "") + std::string(argv[i]);
+      return run_train_command(std::move(train_request), train_workers);
+    }
     if (evaluate->parsed()) {
       evaluate_request.socket = tandem::sim::parse_socket_mode(evaluate_socket, "--socket");
       return run_evaluate_command(evaluate_out, evaluate_folder, evaluate_request, evaluate_workers);

@@ -1,11 +1,16 @@
 #pragma once
-// Insertion evaluation of a plan (`tandem evaluate`, docs/insertion.md): the plan's insertion steps simulated with
-// socket noise, open loop or a learned policy, as insertion.json (tandem.insertion/1).
+// Insertion policies of a plan (paper §4, docs/insertion.md, docs/learning.md): `tandem evaluate` simulates a plan
+// folder's insertion steps with socket noise, open loop or with a learned policy, into insertion.json
+// (tandem.insertion/1); `tandem train` trains a policy on one plan folder (an assembly specialist) or several (a
+// generalist).
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
+#include "tandem/learn/ppo.h"
 #include "tandem/pipeline/pipeline.h"
 #include "tandem/sim/insertion.h"
 
@@ -20,10 +25,33 @@ struct InsertionRequest {
   sim::InsertionSettings settings;
 };
 
+/// The insertion tasks of a plan run that reached the motion stage, named after its assembly folder. Throws
+/// InputError when the run has no succeeded motion result.
+sim::InsertionSource insertion_source(const PlanResult& plan, sim::SocketMode socket,
+                                      const sim::InsertionSettings& settings);
+
 /// Evaluates the insertion steps of a plan run that reached the motion stage: the `tandem.insertion/1` document.
 /// Throws InputError when the run has no succeeded motion result or the policy cannot be read; throws Cancelled.
 nlohmann::json evaluate_plan_insertions(const PlanResult& plan, const InsertionRequest& request,
                                         planner::Executor& executor, const planner::CancelToken& cancel,
                                         planner::ProgressSink& progress);
+
+/// What `tandem train` is asked to do.
+struct TrainRequest {
+  std::vector<std::filesystem::path> plans;  ///< plan output folders (through motion)
+  std::filesystem::path out;                 ///< the policy folder: policy.pt, policy.json, train.log, checkpoint.pt
+  std::string name;                          ///< the policy's name in reports; empty: the folder's name
+  std::string command;                       ///< the command line, for the provenance
+  sim::SocketMode socket = sim::SocketMode::Subassembly;
+  learn::PpoSettings ppo;
+  learn::TrainOptions train;  ///< its checkpoint is out/checkpoint.pt unless set
+};
+
+/// Trains a policy on the insertion steps of the plans (resuming from the checkpoint in `out` when there is one),
+/// writes the policy folder, and returns the trainer's log. Throws InputError for a plan folder without motion;
+/// throws Cancelled (the checkpoint stays).
+std::vector<learn::TrainRecord> train_insertion_policy(const TrainRequest& request, planner::Executor& executor,
+                                                       const planner::CancelToken& cancel,
+                                                       const std::function<void(const learn::TrainRecord&)>& on_epoch);
 
 }  // namespace tandem::pipeline

@@ -1,0 +1,110 @@
+#include "tandem/learn/policy.h"
+
+#include <torch/script.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "tandem/planner/error.h"
+#include "tandem/planner/random.h"
+
+namespace tandem::learn {
+
+namespace fs = std::filesystem;
+using planner::InputError;
+
+struct PolicyModel::Impl {
+  mutable torch::jit::Module module;
+  Eigen::Vector3d sigma;
+};
+
+PolicyModel::~PolicyModel() = default;
+
+std::shared_ptr<const PolicyModel> PolicyModel::load(const fs::path& dir) {
+  const fs::path pt = dir / "policy.pt", js = dir / "policy.json";
+  if (!fs::exists(pt)) throw InputError(pt.string() + ": not found (a policy folder holds policy.pt and policy.json)");
+  std::ifstream in(js);
+  if (!in) throw InputError(js.string() + ": not found (a policy folder holds policy.pt and policy.json)");
+  std::shared_ptr<PolicyModel> p(new PolicyModel);
+  try {
+    p->info_ = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(js.string() + ": not JSON (" + e.what() + ")");
+  }
+  if (p->info_.value("format", std::string()) != "tandem.policy/1")
+    throw InputError(js.string() + ": expected format tandem.policy/1, got " + p->info_.value("format", std::string("none")));
+  p->impl_ = std::make_unique<Impl>();
+  p->dir_ = dir;
+  try {
+    p->impl_->module = torch::jit::load(pt.string());
+    p->impl_->module.eval();
+    torch::NoGradGuard guard;
+    const torch::Tensor out = p->impl_->module.forward({torch::zeros({1, 3})}).toTensor();
+    const torch::Tensor sigma = p->impl_->module.run_method("std").toTensor().to(torch::kFloat64).contiguous();
+    if (out.dim() != 2 || out.size(0) != 1 || out.size(1) != 3 || sigma.numel() != 3)
+      throw InputError(pt.string() + ": expected a policy of 3 observations and 3 actions");
+    for (int k = 0; k < 3; ++k) p->impl_->sigma[k] = sigma.data_ptr<double>()[k];
+  } catch (const c10::Error& e) {
+    throw InputError(pt.string() + ": not a tandem policy (" + e.what_without_backtrace() + ")");
+  }
+  return p;
+}
+
+void PolicyModel::mean(const float* observations, std::size_t n, float* actions) const {
+  torch::NoGradGuard guard;
+  const torch::Tensor obs =
+      torch::from_blob(const_cast<float*>(observations), {static_cast<std::int64_t>(n), 3}, torch::kFloat32);
+  const torch::Tensor out = impl_->module.forward({obs}).toTensor().contiguous();
+  std::memcpy(actions, out.data_ptr<float>(), n * 3 * sizeof(float));
+}
+
+Eigen::Vector3d PolicyModel::sigma() const { return impl_->sigma; }
+
+StochasticPolicy::StochasticPolicy(std::shared_ptr<const PolicyModel> model, std::uint64_t seed, bool deterministic)
+    : model_(std::move(model)), state_(seed), deterministic_(deterministic) {
+  name_ = model_->info().value("name", model_->dir().filename().string());
+  if (name_.empty()) name_ = "policy";
+}
+
+void StochasticPolicy::act(const float* observations, std::size_t n, float* actions) {
+  model_->mean(observations, n, actions);
+  if (deterministic_) return;
+  // Standard normals by Box–Muller on SplitMix: the same numbers on every platform.
+  const Eigen::Vector3d sigma = model_->sigma();
+  planner::SplitMix rng(state_);
+  for (std::size_t i = 0; i < 3 * n; i += 2) {
+    const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();
+    const double r = std::sqrt(-2.0 * std::log(u1));
+    actions[i] += static_cast<float>(sigma[static_cast<Eigen::Index>(i % 3)] * r * std::cos(2 * M_PI * u2));
+    if (i + 1 < 3 * n)
+      actions[i + 1] += static_cast<float>(sigma[static_cast<Eigen::Index>((i + 1) % 3)] * r * std::sin(2 * M_PI * u2));
+  }
+  state_ = rng.next();
+}
+
+InsertionController::InsertionController(std::shared_ptr<const PolicyModel> model, const sim::PathFrame& frame,
+                                         const Eigen::Vector3d& plug_from_fingertip, const ControllerOptions& options)
+    : model_(model), frame_(frame), offset_(plug_from_fingertip), options_(options),
+      policy_(std::move(model), options.seed, options.deterministic) {}
+
+void InsertionController::reset(const Eigen::Vector3d& fingertip) {
+  target_ = fingertip;
+  action_.setZero();
+}
+
+Eigen::Vector3d InsertionController::observation(const Eigen::Vector3d& fingertip) const {
+  return frame_.to_frame(frame_.goal - (fingertip + offset_));
+}
+
+Eigen::Vector3d InsertionController::next_target(const Eigen::Vector3d& fingertip) {
+  const Eigen::Vector3d o = observation(fingertip);
+  const float obs[3] = {static_cast<float>(o.x()), static_cast<float>(o.y()), static_cast<float>(o.z())};
+  float a[3];
+  policy_.act(obs, 1, a);
+  action_ = Eigen::Vector3d(a[0], a[1], a[2]);
+  const Eigen::Vector3d delta = frame_.target_delta(action_, fingertip + offset_, options_.action_scale, false);
+  target_ = sim::next_target(options_.rule, frame_, target_, fingertip, delta);
+  return target_;
+}
+
+}  // namespace tandem::learn

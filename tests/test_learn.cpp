@@ -1,0 +1,163 @@
+// The insertion policies (docs/learning.md): PPO learns on a small insertion, policy.pt is the trainer's actor for
+// plain libtorch, training is deterministic and a resumed run ends where an uninterrupted one does, and `tandem
+// train` writes a policy folder that `tandem evaluate --policy` runs.
+#include <gtest/gtest.h>
+#include <torch/script.h>
+
+#include <nlohmann/json.hpp>
+
+#include "insertion_scenes.h"
+#include "tandem/learn/policy.h"
+#include "tandem/learn/ppo.h"
+#include "tandem/planner/error.h"
+#include "tandem/planner/random.h"
+#include "test_helpers.h"
+
+using namespace tandem::learn;
+using namespace tandem::planner;
+using tandem::sim::InsertionSettings;
+using tandem::test::PegScene;
+
+namespace {
+
+// A small, fast run on the aligned peg: episodes of 32 actions (so every epoch ends at an episode boundary and can
+// be checkpointed), 16 environments, one minibatch per pass.
+struct SmallRun {
+  PpoSettings ppo;
+  TrainOptions options;
+  InsertionSettings settings;
+  SmallRun() {
+    ppo.envs = 16;
+    ppo.minibatch = 256;
+    ppo.critic_minibatch = 256;
+    ppo.hidden = {32, 32};
+    settings.episode_steps = 32;
+    options.steps = 4 * 16 * 32;
+    options.checkpoint_seconds = 0.0;
+  }
+};
+
+std::vector<float> random_observations(std::size_t n, std::uint64_t seed) {
+  SplitMix rng(seed);
+  std::vector<float> obs(3 * n);
+  for (float& x : obs) x = static_cast<float>(0.04 * rng.uniform() - 0.02);
+  return obs;
+}
+
+}  // namespace
+
+TEST(PolicyFile, LoadedByLibtorchAloneGivesTheTrainersActions) {
+  tandem::test::TempDir tmp;
+  SmallRun run;
+  const PegScene s(0.0, run.settings);
+  ThreadPoolExecutor pool(2);
+  Trainer trainer(s.scene, run.ppo, run.options, pool);
+  trainer.run(CancelToken());
+  trainer.save_policy(tmp / "policy", {{"name", "peg-test"}});
+
+  const std::vector<float> obs = random_observations(64, 7);
+  const std::vector<float> expected = trainer.action_mean(obs);
+  // Plain libtorch, nothing of tandem: the TorchScript module's forward and std.
+  torch::jit::Module m = torch::jit::load((tmp / "policy" / "policy.pt").string());
+  const torch::Tensor in = torch::from_blob(const_cast<float*>(obs.data()), {64, 3}, torch::kFloat32);
+  const torch::Tensor out = m.forward({in}).toTensor().contiguous();
+  ASSERT_EQ(out.numel(), 192);
+  for (int i = 0; i < 192; ++i) EXPECT_NEAR(out.data_ptr<float>()[i], expected[static_cast<std::size_t>(i)], 1e-6) << i;
+  EXPECT_EQ(m.run_method("std").toTensor().numel(), 3);
+
+  // The same through tandem's loader, and policy.json says what the module is and how it was trained.
+  const auto model = PolicyModel::load(tmp / "policy");
+  std::vector<float> mean(192);
+  model->mean(obs.data(), 64, mean.data());
+  for (int i = 0; i < 192; ++i) EXPECT_EQ(mean[static_cast<std::size_t>(i)], out.data_ptr<float>()[i]);
+  EXPECT_EQ(model->info().at("format"), "tandem.policy/1");
+  EXPECT_EQ(model->info().at("provenance").at("steps"), run.options.steps);
+  EXPECT_EQ(model->info().at("action").at("scale_m"), 0.005);
+}
+
+TEST(Trainer, SameSeedGivesTheSameWeightsOnAnyExecutor) {
+  SmallRun run;
+  run.options.steps = 2 * 16 * 32;
+  const PegScene s(0.0, run.settings);
+  SerialExecutor serial;
+  ThreadPoolExecutor pool(2);
+  Trainer a(s.scene, run.ppo, run.options, serial), b(s.scene, run.ppo, run.options, pool);
+  a.run(CancelToken());
+  b.run(CancelToken());
+  EXPECT_EQ(a.parameters(), b.parameters());
+  run.options.seed = 1;
+  Trainer c(s.scene, run.ppo, run.options, pool);
+  c.run(CancelToken());
+  EXPECT_NE(a.parameters(), c.parameters());
+}
+
+TEST(Trainer, ResumedRunEndsWithTheSameWeightsAsAnUninterruptedOne) {
+  tandem::test::TempDir tmp;
+  SmallRun run;
+  const PegScene s(0.0, run.settings);
+  ThreadPoolExecutor pool(2);
+  Trainer whole(s.scene, run.ppo, run.options, pool);
+  whole.run(CancelToken());
+
+  run.options.checkpoint = tmp / "checkpoint.pt";
+  {
+    // Killed after its second epoch: the cancel fires inside the third.
+    CancelToken cancel;
+    Trainer first(s.scene, run.ppo, run.options, pool);
+    const auto kill_after_two = [&](const TrainRecord& r) {
+      if (r.steps == 2 * 16 * 32) cancel.cancel();
+    };
+    EXPECT_THROW(first.run(cancel, kill_after_two), Cancelled);
+    ASSERT_TRUE(std::filesystem::exists(run.options.checkpoint));
+  }
+  Trainer resumed(s.scene, run.ppo, run.options, pool);
+  resumed.run(CancelToken());
+  EXPECT_EQ(resumed.steps(), whole.steps());
+  EXPECT_EQ(resumed.parameters(), whole.parameters());
+  ASSERT_EQ(resumed.log().size(), whole.log().size());
+  for (std::size_t k = 0; k < whole.log().size(); ++k)
+    EXPECT_EQ(resumed.log()[k].success_rate, whole.log()[k].success_rate) << "epoch " << k;
+
+  // Another run's checkpoint is refused with the reason, not silently mixed in.
+  run.options.seed = 9;
+  Trainer other(s.scene, run.ppo, run.options, pool);
+  try {
+    other.run(CancelToken());
+    ADD_FAILURE() << "a checkpoint of another seed was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("another training run"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TrainCli, TrainsOnThePlanOfTheGeneratedPegAndEvaluateRunsThePolicy) {
+  tandem::test::TempDir tmp;
+  ASSERT_EQ(tandem::test::run_tandem("example peg --out " + (tmp / "peg").string()).code, 0);
+  const auto plan = tandem::test::run_tandem("plan " + (tmp / "peg").string() + " --out " +
+                                             (tmp / "out").string() + " --stages motion");
+  ASSERT_EQ(plan.code, 0) << plan.output;
+  const std::string policy = (tmp / "policy").string();
+  const auto train = tandem::test::run_tandem("train " + (tmp / "out").string() + " --out " + policy +
+                                              " --envs 64 --steps 4096 --seed 3");
+  ASSERT_EQ(train.code, 0) << train.output;
+  EXPECT_NE(train.output.find("4096 env-steps"), std::string::npos) << train.output;
+  for (const char* f : {"policy.pt", "policy.json", "train.log"})
+    EXPECT_TRUE(std::filesystem::exists(tmp / "policy" / f)) << f;
+  const nlohmann::json info = tandem::test::read_json(tmp / "policy" / "policy.json");
+  EXPECT_NE(info.at("provenance").at("command").get<std::string>().find("--seed 3"), std::string::npos);
+  EXPECT_EQ(info.at("provenance").at("plans"), nlohmann::json::array({"peg"}));
+
+  const auto eval = tandem::test::run_tandem("evaluate " + (tmp / "out").string() + " --policy " + policy +
+                                             " --trials 32");
+  ASSERT_EQ(eval.code, 0) << eval.output;
+  const nlohmann::json doc = tandem::test::read_json(tmp / "out" / "insertion.json");
+  EXPECT_EQ(doc.at("evaluations")[0].at("trials"), 32);
+
+  // A folder that is not a plan, and a policy folder without a policy, are named in the error.
+  const auto bad = tandem::test::run_tandem("train " + (tmp / "peg").string() + " --out " + policy + "2");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.output.find((tmp / "peg").string()), std::string::npos) << bad.output;
+  const auto missing = tandem::test::run_tandem("evaluate " + (tmp / "out").string() + " --policy " +
+                                                (tmp / "peg").string() + " --trials 8");
+  EXPECT_NE(missing.code, 0);
+  EXPECT_NE(missing.output.find("policy.pt"), std::string::npos) << missing.output;
+}
