@@ -15,6 +15,7 @@
 
 using namespace tandem::learn;
 using namespace tandem::planner;
+using tandem::sim::InsertionBatch;
 using tandem::sim::InsertionSettings;
 using tandem::test::PegScene;
 
@@ -44,7 +45,116 @@ std::vector<float> random_observations(std::size_t n, std::uint64_t seed) {
   return obs;
 }
 
+// A small control task with a known best return: a point in 3-D steered by velocity commands (0.1 m per unit action,
+// clamped to ±1) to a goal drawn per episode in [−0.5, 0.5]³; it observes goal − position; reward −|goal − position|
+// per step; 32 steps per episode. The best policy goes straight at full speed.
+class PointMass final : public VecEnv {
+ public:
+  PointMass(std::size_t n, std::uint64_t seed) : n_(n), seed_(seed), pos_(3 * n), goal_(3 * n) {}
+  std::size_t size() const override { return n_; }
+  int observation_size() const override { return 3; }
+  int state_size() const override { return 3; }
+  int action_size() const override { return 3; }
+  int episode_steps() const override { return 32; }
+  const InsertionBatch& reset(Executor& ex) override { return restart(0, ex); }
+  const InsertionBatch& restart(std::uint64_t episode, Executor&) override {
+    episode_ = episode;
+    t_ = 0;
+    b_.observation.assign(3 * n_, 0);
+    b_.state.assign(3 * n_, 0);
+    b_.reward.assign(n_, 0);
+    b_.done.assign(n_, 0);
+    b_.final_state.assign(3 * n_, 0);
+    b_.success.assign(n_, 0);
+    b_.final_error.assign(n_, 0);
+    for (std::size_t i = 0; i < n_; ++i) start(i);
+    return b_;
+  }
+  const InsertionBatch& step(const float* a, Executor&) override {
+    ++t_;
+    for (std::size_t i = 0; i < n_; ++i) {
+      double d2 = 0;
+      for (int k = 0; k < 3; ++k) {
+        pos_[3 * i + k] += 0.1 * std::clamp(static_cast<double>(a[3 * i + k]), -1.0, 1.0);
+        d2 += std::pow(goal_[3 * i + k] - pos_[3 * i + k], 2);
+      }
+      b_.reward[i] = static_cast<float>(-std::sqrt(d2));
+      b_.done[i] = t_ == 32;
+      observe(i);
+      if (b_.done[i]) {
+        std::copy(b_.state.begin() + 3 * i, b_.state.begin() + 3 * i + 3, b_.final_state.begin() + 3 * i);
+        b_.success[i] = std::sqrt(d2) < 0.05;
+        b_.final_error[i] = static_cast<float>(std::sqrt(d2));
+      }
+    }
+    if (t_ == 32) {
+      ++episode_;
+      t_ = 0;
+      for (std::size_t i = 0; i < n_; ++i) start(i);
+    }
+    return b_;
+  }
+  const InsertionBatch& batch() const override { return b_; }
+  std::uint64_t episode() const override { return episode_; }
+  nlohmann::json fingerprint() const override { return "point mass"; }
+
+ private:
+  void start(std::size_t i) {
+    SplitMix rng(seed_ * 1000003 + episode_ * 7919 + i);
+    for (int k = 0; k < 3; ++k) {
+      pos_[3 * i + k] = 0;
+      goal_[3 * i + k] = rng.uniform() - 0.5;
+    }
+    observe(i);
+  }
+  void observe(std::size_t i) {
+    for (int k = 0; k < 3; ++k)
+      b_.observation[3 * i + k] = b_.state[3 * i + k] = static_cast<float>(goal_[3 * i + k] - pos_[3 * i + k]);
+  }
+  std::size_t n_;
+  std::uint64_t seed_, episode_ = 0;
+  int t_ = 0;
+  std::vector<double> pos_, goal_;
+  InsertionBatch b_;
+};
+
+// The mean reward per step of a deterministic policy on the point mass (its first 8 episodes).
+template <class Policy>
+double point_mass_return(Policy&& policy) {
+  SerialExecutor serial;
+  PointMass env(256, 99);
+  const InsertionBatch* b = &env.reset(serial);
+  double total = 0;
+  for (int t = 0; t < 8 * 32; ++t) {
+    const std::vector<float> a = policy(b->observation);
+    b = &env.step(a.data(), serial);
+    for (float r : b->reward) total += r;
+  }
+  return total / (8 * 32 * 256);
+}
+
 }  // namespace
+
+TEST(Ppo, ReachesTheBestReturnOfASmallControlTask) {
+  // Going straight at full speed, and standing still, bound what a policy can get.
+  const double best = point_mass_return([](const std::vector<float>& obs) {
+    std::vector<float> a(obs.size());
+    for (std::size_t i = 0; i < obs.size(); ++i) a[i] = std::clamp(10.0f * obs[i], -1.0f, 1.0f);
+    return a;
+  });
+  const double still = point_mass_return([](const std::vector<float>& obs) { return std::vector<float>(obs.size(), 0.0f); });
+  PpoSettings ppo;
+  ppo.hidden = {64, 64};
+  TrainOptions options;
+  options.steps = 150 * 256 * 32;
+  ThreadPoolExecutor pool(2);
+  Trainer trainer(std::make_unique<PointMass>(256, 1), ppo, options, pool);
+  trainer.run(CancelToken());
+  const double learned = point_mass_return([&](const std::vector<float>& obs) { return trainer.action_mean(obs); });
+  // Within a tenth of the gap between standing still and the best.
+  EXPECT_GT(learned, best - 0.1 * (best - still)) << "best " << best << ", still " << still << ", learned " << learned;
+  EXPECT_LT(trainer.log().back().sigma, trainer.log().front().sigma) << "it became surer";
+}
 
 TEST(PolicyFile, LoadedByLibtorchAloneGivesTheTrainersActions) {
   tandem::test::TempDir tmp;

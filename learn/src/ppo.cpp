@@ -26,8 +26,6 @@ using planner::InputError;
 
 namespace {
 
-constexpr int kObs = 3, kState = 6, kAct = 3;
-
 // One thread per BLAS call: the shards already use the cores, and a threaded OpenBLAS under them oversubscribes.
 void single_threaded_math() {
   torch::set_num_threads(1);
@@ -58,6 +56,36 @@ torch::Tensor log_prob(const torch::Tensor& a, const torch::Tensor& mu, const to
   return (-0.5 * ((a - mu) / log_std.exp()).pow(2) - log_std - 0.5 * std::log(2 * M_PI)).sum(-1);
 }
 
+// The insertion environments of a scene as a VecEnv.
+class InsertionVecEnv final : public VecEnv {
+ public:
+  InsertionVecEnv(std::shared_ptr<const sim::InsertionScene> scene, std::size_t n, std::uint64_t seed)
+      : scene_(scene), env_(std::move(scene), n, seed) {}
+  std::size_t size() const override { return env_.size(); }
+  int observation_size() const override { return 3; }
+  int state_size() const override { return 6; }
+  int action_size() const override { return 3; }
+  int episode_steps() const override { return scene_->settings().episode_steps; }
+  const sim::InsertionBatch& reset(planner::Executor& ex) override { return env_.reset(ex); }
+  const sim::InsertionBatch& restart(std::uint64_t e, planner::Executor& ex) override { return env_.restart(e, ex); }
+  const sim::InsertionBatch& step(const float* a, planner::Executor& ex) override { return env_.step(a, ex); }
+  const sim::InsertionBatch& batch() const override { return env_.batch(); }
+  std::uint64_t episode() const override { return env_.episode(); }
+  nlohmann::json fingerprint() const override {
+    nlohmann::json tasks = nlohmann::json::array();
+    for (std::size_t k = 0; k < scene_->tasks().size(); ++k) {
+      const auto& t = scene_->tasks()[k];
+      tasks.push_back({scene_->source_of(k), t.plug, t.socket, t.frame.start.x(), t.frame.start.y(),
+                       t.frame.start.z(), t.frame.goal.x(), t.frame.goal.y(), t.frame.goal.z()});
+    }
+    return tasks;
+  }
+
+ private:
+  std::shared_ptr<const sim::InsertionScene> scene_;
+  sim::InsertionEnv env_;
+};
+
 }  // namespace
 
 struct Trainer::Impl {
@@ -70,39 +98,39 @@ struct Trainer::Impl {
   std::vector<Actor> actor_shards;
   std::vector<Mlp> critic_shards;
   std::unique_ptr<torch::optim::Adam> actor_opt, critic_opt;
-  RunningMeanStd obs_norm{kObs}, state_norm{kState}, value_norm{1};
-  sim::InsertionEnv env;
+  std::unique_ptr<VecEnv> env_ptr;
+  VecEnv& env;
+  const int n_obs, n_state, n_act;
+  RunningMeanStd obs_norm{n_obs}, state_norm{n_state}, value_norm{1};
   std::uint64_t epoch = 0, total_epochs = 0;
   std::vector<TrainRecord> log;
   double seconds_before = 0.0;  // wall time of the runs before a resume
   nlohmann::json fingerprint;
 
-  Impl(std::shared_ptr<const sim::InsertionScene> sc, PpoSettings st, TrainOptions op, planner::Executor& ex)
-      : scene(std::move(sc)), s(std::move(st)), o(std::move(op)), executor(ex), env(scene, s.envs, o.seed) {
+  Impl(std::shared_ptr<const sim::InsertionScene> sc, std::unique_ptr<VecEnv> e, PpoSettings st, TrainOptions op,
+       planner::Executor& ex)
+      : scene(std::move(sc)), s(std::move(st)), o(std::move(op)), executor(ex),
+        env_ptr(e ? std::move(e) : std::make_unique<InsertionVecEnv>(scene, s.envs, o.seed)), env(*env_ptr),
+        n_obs(env.observation_size()), n_state(env.state_size()), n_act(env.action_size()) {
+    s.envs = env.size();
     if (s.envs * static_cast<std::size_t>(s.horizon) < static_cast<std::size_t>(s.minibatch))
       throw InputError("train: envs × horizon (" + std::to_string(s.envs * s.horizon) + ") is below the minibatch (" +
                        std::to_string(s.minibatch) + ")");
     if (o.shards < 1) o.shards = 1;
     single_threaded_math();
     torch::manual_seed(o.seed);
-    actor = Actor(kObs, s.hidden, kAct);
-    critic = Mlp(kState, s.hidden, 1);
+    actor = Actor(n_obs, s.hidden, n_act);
+    critic = Mlp(n_state, s.hidden, 1);
     for (std::size_t k = 0; k < o.shards; ++k) {
-      actor_shards.push_back(Actor(kObs, s.hidden, kAct));
-      critic_shards.push_back(Mlp(kState, s.hidden, 1));
+      actor_shards.push_back(Actor(n_obs, s.hidden, n_act));
+      critic_shards.push_back(Mlp(n_state, s.hidden, 1));
     }
     actor_opt = std::make_unique<torch::optim::Adam>(actor->parameters(), torch::optim::AdamOptions(s.learning_rate));
     critic_opt =
         std::make_unique<torch::optim::Adam>(critic->parameters(), torch::optim::AdamOptions(s.critic_learning_rate));
     const std::uint64_t per_epoch = s.envs * static_cast<std::uint64_t>(s.horizon);
     total_epochs = std::max<std::uint64_t>(1, (o.steps + per_epoch - 1) / per_epoch);
-    nlohmann::json tasks = nlohmann::json::array();
-    for (std::size_t k = 0; k < scene->tasks().size(); ++k) {
-      const auto& t = scene->tasks()[k];
-      tasks.push_back({scene->source_of(k), t.plug, t.socket, t.frame.start.x(), t.frame.start.y(), t.frame.start.z(),
-                       t.frame.goal.x(), t.frame.goal.y(), t.frame.goal.z()});
-    }
-    fingerprint = {{"tasks", tasks}, {"seed", o.seed}, {"envs", s.envs}, {"horizon", s.horizon},
+    fingerprint = {{"tasks", env.fingerprint()}, {"seed", o.seed}, {"envs", s.envs}, {"horizon", s.horizon},
                    {"minibatch", s.minibatch}, {"epochs", s.epochs}, {"steps", o.steps}, {"shards", o.shards},
                    {"hidden", s.hidden}};
   }
@@ -146,23 +174,23 @@ struct Trainer::Impl {
 
   TrainRecord run_epoch(const planner::CancelToken& cancel) {
     const std::int64_t n = static_cast<std::int64_t>(s.envs), h = s.horizon;
-    torch::Tensor obs = torch::empty({h, n, kObs}), state = torch::empty({h, n, kState});
-    torch::Tensor act = torch::empty({h, n, kAct}), logp = torch::empty({h, n}), value = torch::empty({h, n});
+    torch::Tensor obs = torch::empty({h, n, n_obs}), state = torch::empty({h, n, n_state});
+    torch::Tensor act = torch::empty({h, n, n_act}), logp = torch::empty({h, n}), value = torch::empty({h, n});
     torch::Tensor reward = torch::empty({h, n}), done = torch::empty({h, n});
     auto gen = at::make_generator<at::CPUGeneratorImpl>(mix(o.seed, epoch, 1));
     const sim::InsertionBatch* b = &env.batch();
     std::uint64_t episodes = 0, successes = 0;
-    std::vector<float> action(static_cast<std::size_t>(n * kAct));
+    std::vector<float> action(static_cast<std::size_t>(n * n_act));
     auto values_of = [&](const torch::Tensor& st) {
       return value_norm.denormalize(critic->forward(state_norm.normalize(st, s.obs_clip))).squeeze(-1);
     };
     for (std::int64_t t = 0; t < h; ++t) {
       cancel.throw_if_cancelled();
       torch::NoGradGuard guard;
-      obs[t] = rows(b->observation, n, kObs);
-      state[t] = rows(b->state, n, kState);
+      obs[t] = rows(b->observation, n, n_obs);
+      state[t] = rows(b->state, n, n_state);
       const torch::Tensor mu = actor->forward(obs_norm.normalize(obs[t], s.obs_clip));
-      const torch::Tensor a = mu + actor->log_std.exp() * torch::randn({n, kAct}, gen);
+      const torch::Tensor a = mu + actor->log_std.exp() * torch::randn({n, n_act}, gen);
       act[t] = a;
       logp[t] = log_prob(a, mu, actor->log_std);
       value[t] = values_of(state[t]);
@@ -181,7 +209,7 @@ struct Trainer::Impl {
       if (!ended.empty()) {
         // Every episode ends by time-out: bootstrap from the critic's value of the state it ended in.
         const torch::Tensor idx = torch::tensor(ended, torch::kInt64);
-        const torch::Tensor final_value = values_of(rows(b->final_state, n, kState).index_select(0, idx));
+        const torch::Tensor final_value = values_of(rows(b->final_state, n, n_state).index_select(0, idx));
         r.index_add_(0, idx, s.gamma * final_value);
       }
       reward[t] = r;
@@ -191,7 +219,7 @@ struct Trainer::Impl {
     torch::Tensor next_value;
     {
       torch::NoGradGuard guard;
-      next_value = values_of(rows(b->state, n, kState));
+      next_value = values_of(rows(b->state, n, n_state));
     }
     torch::Tensor adv = torch::zeros({h, n}), last = torch::zeros({n});
     for (std::int64_t t = h - 1; t >= 0; --t) {
@@ -207,9 +235,9 @@ struct Trainer::Impl {
     const torch::Tensor old_value_n = value_norm.normalize(value.reshape({-1, 1}), 1e9).squeeze(-1).to(torch::kFloat32);
     torch::Tensor flat_adv = adv.reshape({-1});
     flat_adv = (flat_adv - flat_adv.mean()) / (flat_adv.std() + 1e-8);
-    const torch::Tensor obs_n = obs_norm.normalize(obs.reshape({-1, kObs}), s.obs_clip).to(torch::kFloat32);
-    const torch::Tensor state_n = state_norm.normalize(state.reshape({-1, kState}), s.obs_clip).to(torch::kFloat32);
-    const torch::Tensor flat_act = act.reshape({-1, kAct}), flat_logp = logp.reshape({-1});
+    const torch::Tensor obs_n = obs_norm.normalize(obs.reshape({-1, n_obs}), s.obs_clip).to(torch::kFloat32);
+    const torch::Tensor state_n = state_norm.normalize(state.reshape({-1, n_state}), s.obs_clip).to(torch::kFloat32);
+    const torch::Tensor flat_act = act.reshape({-1, n_act}), flat_logp = logp.reshape({-1});
     const std::int64_t batch = n * h;
 
     // Actor: clipped surrogate, entropy bonus, bounds penalty on the mean.
@@ -265,8 +293,8 @@ struct Trainer::Impl {
       }
     }
     // The input normalisers take this epoch's data now, so rollout and updates of an epoch saw the same ones.
-    obs_norm.update(obs.reshape({-1, kObs}));
-    state_norm.update(state.reshape({-1, kState}));
+    obs_norm.update(obs.reshape({-1, n_obs}));
+    state_norm.update(state.reshape({-1, n_state}));
     ++epoch;
     TrainRecord rec;
     rec.steps = steps();
@@ -283,7 +311,7 @@ struct Trainer::Impl {
   // At an epoch boundary that is also an episode boundary every environment is starting an episode, so the run's
   // whole state is the networks, optimisers, normalisers, counters and the episode number.
   bool at_episode_boundary() const {
-    return (epoch * static_cast<std::uint64_t>(s.horizon)) % static_cast<std::uint64_t>(scene->settings().episode_steps) == 0;
+    return (epoch * static_cast<std::uint64_t>(s.horizon)) % static_cast<std::uint64_t>(env.episode_steps()) == 0;
   }
 
   void save_checkpoint(double seconds) const {
@@ -365,7 +393,10 @@ struct Trainer::Impl {
 
 Trainer::Trainer(std::shared_ptr<const sim::InsertionScene> scene, PpoSettings settings, TrainOptions options,
                  planner::Executor& executor)
-    : impl_(std::make_unique<Impl>(std::move(scene), std::move(settings), std::move(options), executor)) {}
+    : impl_(std::make_unique<Impl>(std::move(scene), nullptr, std::move(settings), std::move(options), executor)) {}
+
+Trainer::Trainer(std::unique_ptr<VecEnv> env, PpoSettings settings, TrainOptions options, planner::Executor& executor)
+    : impl_(std::make_unique<Impl>(nullptr, std::move(env), std::move(settings), std::move(options), executor)) {}
 
 Trainer::~Trainer() = default;
 
@@ -398,9 +429,9 @@ const std::vector<TrainRecord>& Trainer::log() const { return impl_->log; }
 
 std::vector<float> Trainer::action_mean(const std::vector<float>& observations) const {
   torch::NoGradGuard guard;
-  const std::int64_t n = static_cast<std::int64_t>(observations.size() / kObs);
+  const std::int64_t n = static_cast<std::int64_t>(observations.size() / impl_->n_obs);
   const torch::Tensor mu =
-      impl_->actor->forward(impl_->obs_norm.normalize(rows(observations, n, kObs), impl_->s.obs_clip).to(torch::kFloat32))
+      impl_->actor->forward(impl_->obs_norm.normalize(rows(observations, n, impl_->n_obs), impl_->s.obs_clip).to(torch::kFloat32))
           .contiguous();
   return std::vector<float>(mu.data_ptr<float>(), mu.data_ptr<float>() + mu.numel());
 }
@@ -422,6 +453,7 @@ std::vector<float> Trainer::parameters() const {
 
 void Trainer::save_policy(const fs::path& dir, const nlohmann::json& provenance) const {
   const Impl& m = *impl_;
+  if (!m.scene) throw InputError("save_policy: only a policy trained on an insertion scene has a policy file");
   detail::PolicyWeights w;
   for (const auto& layer : m.actor->mlp->layers) {
     w.weights.push_back(layer->weight.detach().clone());

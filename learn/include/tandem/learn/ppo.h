@@ -35,6 +35,27 @@ struct PpoSettings {
   double obs_clip = 5.0;            ///< normalised inputs are clamped to ±this
 };
 
+/// A batch of environments PPO trains on: per environment an observation (the actor's input), a privileged state
+/// (the critic's), continuous actions; every episode ends by time-out after episode_steps() actions, all in step.
+/// sim::InsertionBatch carries what a step reports. Deterministic given its seed; steps run on the executor.
+class VecEnv {
+ public:
+  virtual ~VecEnv() = default;
+  virtual std::size_t size() const = 0;
+  virtual int observation_size() const = 0;
+  virtual int state_size() const = 0;
+  virtual int action_size() const = 0;
+  virtual int episode_steps() const = 0;
+  virtual const sim::InsertionBatch& reset(planner::Executor& executor) = 0;
+  /// Starts episode `episode` everywhere, as if stepped there (resuming from a checkpoint).
+  virtual const sim::InsertionBatch& restart(std::uint64_t episode, planner::Executor& executor) = 0;
+  virtual const sim::InsertionBatch& step(const float* actions, planner::Executor& executor) = 0;
+  virtual const sim::InsertionBatch& batch() const = 0;
+  virtual std::uint64_t episode() const = 0;
+  /// What identifies the environments (tasks, settings) in a checkpoint's fingerprint.
+  virtual nlohmann::json fingerprint() const = 0;
+};
+
 /// A training run's budget and bookkeeping.
 struct TrainOptions {
   std::uint64_t steps = 49'152'000;  ///< env-steps (the reference's 1500 epochs of 1024 × 32); rounded up to epochs
@@ -56,11 +77,15 @@ struct TrainRecord {
   double seconds = 0.0;  ///< wall time of the run so far (resumed runs count from their start)
 };
 
-/// PPO on an insertion scene. Not thread-safe; runs its environments and gradient shards on the executor.
+/// PPO on an insertion scene, or on any VecEnv. Not thread-safe; runs its environments and gradient shards on the
+/// executor.
 class Trainer {
  public:
+  /// Trains on settings.envs insertion environments of the scene.
   Trainer(std::shared_ptr<const sim::InsertionScene> scene, PpoSettings settings, TrainOptions options,
           planner::Executor& executor);
+  /// Trains on `env` (settings.envs becomes its size). save_policy needs an insertion scene.
+  Trainer(std::unique_ptr<VecEnv> env, PpoSettings settings, TrainOptions options, planner::Executor& executor);
   ~Trainer();
   /// Trains until options.steps, resuming from options.checkpoint when it exists (throws InputError when it belongs
   /// to another run: other tasks, settings or seed). Calls `on_epoch` after every epoch. Throws Cancelled when
@@ -69,7 +94,7 @@ class Trainer {
   std::uint64_t steps() const;
   /// Every epoch's record so far (resumed runs include those before the checkpoint).
   const std::vector<TrainRecord>& log() const;
-  /// Writes POLICY_DIR/policy.pt (TorchScript: the actor with its observation normaliser; forward(obs[n, 3]) gives
+  /// Writes POLICY_DIR/policy.pt (insertion scenes only) (TorchScript: the actor with its observation normaliser; forward(obs[n, 3]) gives
   /// the action mean, std() the σ) and policy.json (conventions, settings, `provenance`, the success curve).
   void save_policy(const std::filesystem::path& dir, const nlohmann::json& provenance) const;
   /// The actor's action means (n×3) for observations (n×3), row-major, through its observation normaliser.
