@@ -10,7 +10,6 @@
 #include <sys/resource.h>
 
 #include <chrono>
-#include <cmath>
 #include <iostream>
 #include <cstdio>
 #include <cstring>
@@ -189,9 +188,9 @@ int main(int argc, char** argv) {
         auto act = [&]() -> const float* {
           if (!random_actions) return nullptr;
           for (std::size_t i = 0; i < noise.size(); i += 2) {
-            const double r = std::sqrt(-2 * std::log(1 - rng.uniform())), u = 2 * M_PI * rng.uniform();
-            noise[i] = static_cast<float>(r * std::cos(u));
-            if (i + 1 < noise.size()) noise[i + 1] = static_cast<float>(r * std::sin(u));
+            const auto [z0, z1] = rng.normals();
+            noise[i] = static_cast<float>(z0);
+            if (i + 1 < noise.size()) noise[i + 1] = static_cast<float>(z1);
           }
           return noise.data();
         };

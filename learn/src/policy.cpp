@@ -69,15 +69,13 @@ StochasticPolicy::StochasticPolicy(std::shared_ptr<const PolicyModel> model, std
 void StochasticPolicy::act(const float* observations, std::size_t n, float* actions) {
   model_->mean(observations, n, actions);
   if (deterministic_) return;
-  // Standard normals by Box–Muller on SplitMix: the same numbers on every platform.
+  // Standard normals from SplitMix: the same numbers on every platform.
   const Eigen::Vector3d sigma = model_->sigma();
   planner::SplitMix rng(state_);
   for (std::size_t i = 0; i < 3 * n; i += 2) {
-    const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();
-    const double r = std::sqrt(-2.0 * std::log(u1));
-    actions[i] += static_cast<float>(sigma[static_cast<Eigen::Index>(i % 3)] * r * std::cos(2 * M_PI * u2));
-    if (i + 1 < 3 * n)
-      actions[i + 1] += static_cast<float>(sigma[static_cast<Eigen::Index>((i + 1) % 3)] * r * std::sin(2 * M_PI * u2));
+    const auto [z0, z1] = rng.normals();
+    actions[i] += static_cast<float>(sigma[static_cast<Eigen::Index>(i % 3)] * z0);
+    if (i + 1 < 3 * n) actions[i + 1] += static_cast<float>(sigma[static_cast<Eigen::Index>((i + 1) % 3)] * z1);
   }
   state_ = rng.next();
 }

@@ -53,11 +53,6 @@ InsertionScene::InsertionScene(const std::vector<InsertionSource>& sources, cons
     throw InputError("insertion: need substeps ≥ 1, a positive action period and episode steps ≥ 1");
   settings_.contact.dt = settings_.action_period / settings_.substeps;
   // Per source, its socket parts' fields (part ids are "source/part" across sources).
-  struct Task {
-    const InsertionSource* source;
-    std::size_t index;
-  };
-  std::vector<Task> all;
   std::vector<std::unique_ptr<planner::SolidQuery>> solids;
   for (std::size_t k = 0; k < sources.size(); ++k) {
     const InsertionSource& src = sources[k];
@@ -75,11 +70,8 @@ InsertionScene::InsertionScene(const std::vector<InsertionSource>& sources, cons
       fields_.push_back(std::make_unique<SignedDistanceField>(part->mesh, settings_.sdf, executor));
       solids.push_back(std::make_unique<planner::SolidQuery>(part->mesh));
     }
-    for (std::size_t i = 0; i < src.tasks.size(); ++i) {
-      all.push_back({&src, i});
-      tasks_.push_back(src.tasks[i]);
-      task_source_.push_back(k);
-    }
+    tasks_.insert(tasks_.end(), src.tasks.begin(), src.tasks.end());
+    task_source_.insert(task_source_.end(), src.tasks.size(), k);
   }
   if (tasks_.empty()) throw InputError("insertion: no tasks");
   bodies_.resize(tasks_.size());
@@ -87,7 +79,7 @@ InsertionScene::InsertionScene(const std::vector<InsertionSource>& sources, cons
   clearances_.assign(tasks_.size(), -1.0);
   executor.parallel_for(tasks_.size(), [&](std::size_t k) {
     const InsertionTask& t = tasks_[k];
-    const InsertionSource& src = *all[k].source;
+    const InsertionSource& src = sources[task_source_[k]];
     const planner::Part* plug = src.assembly->find(t.plug);
     if (!plug) throw InputError("insertion: plug '" + t.plug + "' is not in " + src.name);
     const planner::Gripper& gripper = src.workcell->move().gripper;

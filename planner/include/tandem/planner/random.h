@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <utility>
 
 namespace tandem::planner {
 
@@ -21,6 +22,12 @@ class SplitMix {
   double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
   /// Uniform integer in [0, n).
   std::uint64_t below(std::uint64_t n) { return n ? next() % n : 0; }
+  /// Two independent standard normal numbers (Box–Muller on two uniforms).
+  std::pair<double, double> normals() {
+    const double r = std::sqrt(-2.0 * std::log(1.0 - uniform()));
+    const double angle = 2 * M_PI * uniform();
+    return {r * std::cos(angle), r * std::sin(angle)};
+  }
 
  private:
   std::uint64_t state_;
