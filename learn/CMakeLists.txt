@@ -9,6 +9,7 @@ add_library(tandem_learn
 )
 add_library(tandem::learn ALIAS tandem_learn)
 target_include_directories(tandem_learn PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_compile_definitions(tandem_learn PRIVATE "TANDEM_POLICY_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/policies\"")
 target_link_libraries(tandem_learn PUBLIC tandem::sim PRIVATE ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
 # Debian's TorchConfig adds -D_GLIBCXX_USE_CXX11_ABI and its include folders through the imported targets.
 # libtorch's headers cost about a minute per translation unit: parse them once.

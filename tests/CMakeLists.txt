@@ -104,5 +104,5 @@ target_link_libraries(test_insertion PRIVATE tandem::sim)
 add_dependencies(test_insertion tandem)
 # The insertion policies: PPO, policy.pt for plain libtorch, determinism and resume, `tandem train`.
 tandem_test(test_learn test_learn.cpp)
-target_link_libraries(test_learn PRIVATE tandem::learn ${TORCH_LIBRARIES})
+target_link_libraries(test_learn PRIVATE tandem::learn tandem::pipeline ${TORCH_LIBRARIES})
 add_dependencies(test_learn tandem)

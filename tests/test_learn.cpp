@@ -8,6 +8,7 @@
 
 #include "insertion_scenes.h"
 #include "tandem/learn/policy.h"
+#include "tandem/pipeline/insertion.h"
 #include "tandem/learn/ppo.h"
 #include "tandem/planner/error.h"
 #include "tandem/planner/random.h"
@@ -270,4 +271,71 @@ TEST(TrainCli, TrainsOnThePlanOfTheGeneratedPegAndEvaluateRunsThePolicy) {
                                                 (tmp / "peg").string() + " --trials 8");
   EXPECT_NE(missing.code, 0);
   EXPECT_NE(missing.output.find("policy.pt"), std::string::npos) << missing.output;
+}
+
+// The insertion stage of a plan (DESIGN.md pipeline step 7): open loop and the policy on the same socket noise, and
+// the policy's files among the artifacts, loadable by libtorch alone; a resumed run writes the same files.
+TEST(InsertionStage, RunsThePolicyBesideOpenLoopAndShipsItsFiles) {
+  namespace fs = std::filesystem;
+  namespace pl = tandem::pipeline;
+  tandem::test::TempDir tmp;
+  ASSERT_EQ(tandem::test::run_tandem("example peg --out " + (tmp / "peg").string()).code, 0);
+  const auto plan = tandem::test::run_tandem("plan " + (tmp / "peg").string() + " --out " +
+                                             (tmp / "out").string() + " --stages motion");
+  ASSERT_EQ(plan.code, 0) << plan.output;
+  const auto train = tandem::test::run_tandem("train " + (tmp / "out").string() + " --out " +
+                                              (tmp / "policy").string() + " --envs 64 --steps 4096 --seed 3");
+  ASSERT_EQ(train.code, 0) << train.output;
+
+  pl::PlanOptions o;
+  o.until = "insertion";
+  for (const char* stage : {"precedence", "grasps", "sequence", "fixture", "motion"})
+    o.resume[stage] = {tandem::test::read_json(tmp / "out" / (std::string(stage) + ".json")), 0.0};
+  pl::InsertionStageOptions stage_options;
+  stage_options.policy = (tmp / "policy").string();
+  stage_options.trials = 64;
+  o.stages.set(stage_options);
+  ThreadPoolExecutor executor(2);
+  CancelToken cancel;
+  NullProgress quiet;
+  const pl::PlanResult r = pl::run_plan(tmp / "peg", o, executor, cancel, quiet);
+  ASSERT_EQ(r.status, Status::Succeeded) << r.error;
+  const nlohmann::json& doc = r.stages.back().document;
+  ASSERT_EQ(r.stages.back().name, "insertion");
+  ASSERT_EQ(doc.at("evaluations").size(), 2u);
+  EXPECT_EQ(doc.at("evaluations")[0].at("policy"), "openloop");
+  EXPECT_EQ(doc.at("evaluations")[1].at("policy"), "policy");
+  for (const auto& e : doc.at("evaluations")) EXPECT_EQ(e.at("trials"), 64);
+  EXPECT_EQ(doc.at("policy").at("name"), "policy");
+  pl::write_artifacts(r, tmp / "job");
+  // The artifact is the trained policy: the same actions from plain libtorch as from the folder it came from.
+  const auto shipped = PolicyModel::load(tmp / "job" / "policy");
+  const auto trained = PolicyModel::load(tmp / "policy");
+  const std::vector<float> obs{0.001f, -0.002f, -0.01f, 0.0f, 0.0f, -0.02f};
+  std::vector<float> a(6), b(6);
+  shipped->mean(obs.data(), 2, a.data());
+  trained->mean(obs.data(), 2, b.data());
+  EXPECT_EQ(a, b);
+  torch::jit::Module m = torch::jit::load((tmp / "job" / "policy" / "policy.pt").string());
+  EXPECT_EQ(m.forward({torch::zeros({1, 3})}).toTensor().size(1), 3);
+
+  // Resumed from its document, the stage writes the same artifacts.
+  pl::PlanOptions again = o;
+  again.resume["insertion"] = {doc, 0.0};
+  const pl::PlanResult resumed = pl::run_plan(tmp / "peg", again, executor, cancel, quiet);
+  ASSERT_EQ(resumed.status, Status::Succeeded) << resumed.error;
+  EXPECT_TRUE(resumed.stages.back().resumed);
+  pl::write_artifacts(resumed, tmp / "job2");
+  for (const char* f : {"policy/policy.pt", "policy/policy.json", "insertion.json"}) {
+    std::ifstream x(tmp / "job" / f, std::ios::binary), y(tmp / "job2" / f, std::ios::binary);
+    EXPECT_EQ(std::string(std::istreambuf_iterator<char>(x), {}), std::string(std::istreambuf_iterator<char>(y), {}))
+        << f;
+  }
+
+  // A policy folder that is not one is named; the run fails at that stage and nothing is half-written.
+  stage_options.policy = (tmp / "peg").string();
+  o.stages.set(stage_options);
+  const pl::PlanResult bad = pl::run_plan(tmp / "peg", o, executor, cancel, quiet);
+  EXPECT_EQ(bad.status, Status::Failed);
+  EXPECT_NE(bad.error.find("policy.pt"), std::string::npos) << bad.error;
 }

@@ -20,6 +20,8 @@ struct PolicyModel::Impl {
 
 PolicyModel::~PolicyModel() = default;
 
+fs::path shipped_generalist() { return fs::path(TANDEM_POLICY_DIR) / "generalist"; }
+
 std::shared_ptr<const PolicyModel> PolicyModel::load(const fs::path& dir) {
   const fs::path pt = dir / "policy.pt", js = dir / "policy.json";
   if (!fs::exists(pt)) throw InputError(pt.string() + ": not found (a policy folder holds policy.pt and policy.json)");

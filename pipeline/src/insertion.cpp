@@ -33,13 +33,107 @@ nlohmann::json evaluate_plan_insertions(const PlanResult& plan, const InsertionR
       std::vector<sim::InsertionSource>{insertion_source(plan, request.socket, request.settings)}, request.settings,
       executor);
   std::unique_ptr<sim::InsertionPolicy> policy;
-  if (request.policy == "openloop")
+  nlohmann::json policy_field = nullptr;  // as the insertion stage writes it: the folder a learned policy came from
+  if (request.policy == "openloop") {
     policy = std::make_unique<sim::OpenLoopPolicy>();
-  else
-    policy = std::make_unique<learn::StochasticPolicy>(learn::PolicyModel::load(request.policy), request.seed);
+  } else {
+    auto model = learn::PolicyModel::load(request.policy);
+    policy_field = {{"name", model->info().value("name", fs::path(request.policy).filename().string())},
+                    {"dir", fs::absolute(request.policy).string()}};
+    policy = std::make_unique<learn::StochasticPolicy>(std::move(model), request.seed);
+  }
   std::vector<sim::InsertionEvaluation> evaluations{
       sim::evaluate_insertion(scene, *policy, request.trials, request.seed, executor, cancel, progress)};
-  return sim::insertion_json(*scene, evaluations);
+  nlohmann::json doc = sim::insertion_json(*scene, evaluations);
+  doc["policy"] = policy_field;
+  return doc;
+}
+
+namespace {
+
+std::string read_bytes(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string() + ": cannot read the file");
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// The policy folder's files as the stage's artifacts.
+std::vector<File> policy_files(const fs::path& dir) {
+  return {{"policy/policy.pt", read_bytes(dir / "policy.pt")}, {"policy/policy.json", read_bytes(dir / "policy.json")}};
+}
+
+}  // namespace
+
+InsertionStageResult run_insertion_stage(const Context& c, const planner::CancelToken& cancel,
+                                         planner::ProgressSink& progress) {
+  const auto& o = c.options<InsertionStageOptions>();
+  const sim::InsertionSettings settings;
+  std::vector<sim::InsertionTask> tasks =
+      sim::insertion_tasks(c.assembly(), c.get<planner::PrecedenceResult>("precedence"),
+                           c.get<planner::MotionResult>("motion"), c.workcell(), o.socket, settings);
+  // The policy: the one named, else the shipped generalist when one is committed.
+  const fs::path dir = o.policy.empty() ? learn::shipped_generalist() : fs::path(o.policy);
+  nlohmann::json policy = nullptr;
+  std::string absent;
+  std::shared_ptr<const learn::PolicyModel> model;
+  if (!o.policy.empty() || fs::exists(dir / "policy.pt")) {
+    model = learn::PolicyModel::load(dir);
+    policy = {{"name", model->info().value("name", dir.filename().string())}, {"dir", fs::absolute(dir).string()}};
+  } else {
+    absent = "no generalist is shipped yet (" + (dir / "policy.pt").string() + " is absent): open loop only";
+  }
+  InsertionStageResult out;
+  if (tasks.empty()) {
+    out.document = {{"format", "tandem.insertion/1"}, {"tasks", nlohmann::json::array()},
+                    {"evaluations", nlohmann::json::array()}};
+  } else {
+    progress.progress("insertion", 0.0, "building the distance fields");
+    auto scene = std::make_shared<const sim::InsertionScene>(
+        std::vector<sim::InsertionSource>{{"plan", &c.assembly(), &c.workcell(), std::move(tasks)}}, settings,
+        c.executor());
+    // Both evaluations draw the same socket noise from the job's seed: the rates compare policies, not luck.
+    std::vector<sim::InsertionEvaluation> evaluations;
+    sim::OpenLoopPolicy open_loop;
+    evaluations.push_back(sim::evaluate_insertion(scene, open_loop, o.trials, c.seed(), c.executor(), cancel, progress));
+    if (model) {
+      learn::StochasticPolicy learned(model, c.seed());
+      evaluations.push_back(sim::evaluate_insertion(scene, learned, o.trials, c.seed(), c.executor(), cancel, progress));
+    }
+    out.document = sim::insertion_json(*scene, evaluations);
+  }
+  out.document["policy"] = policy;
+  if (!absent.empty()) out.document["policy_absent"] = absent;
+  if (model) out.files = policy_files(dir);
+  return out;
+}
+
+InsertionStageResult insertion_stage_from_json(const nlohmann::json& d) {
+  if (!d.is_object() || d.value("format", "") != "tandem.insertion/1" || !d.contains("policy") ||
+      !d.contains("evaluations"))
+    throw InputError("insertion.json: expected a tandem.insertion/1 document with 'evaluations' and 'policy'");
+  InsertionStageResult out;
+  out.document = d;
+  if (!d.at("policy").is_null()) out.files = policy_files(d.at("policy").at("dir").get<std::string>());
+  return out;
+}
+
+Summary insertion_stage_summary(const nlohmann::json& d) {
+  Summary s;
+  const std::size_t steps = d.at("tasks").size();
+  if (steps == 0) {
+    s.text = "insertion: the plan has no insertion steps\n";
+    return s;
+  }
+  for (const auto& e : d.at("evaluations")) {
+    const std::string name = e.at("policy").get<std::string>();
+    s.text += planner::format("insertion, %s: %.1f %% of %zu trials over %zu steps (95 %% interval %.1f-%.1f %%)\n",
+                              name.c_str(), 100 * e.at("rate").get<double>(), e.at("trials").get<std::size_t>(),
+                              steps, 100 * e.at("interval").at(0).get<double>(),
+                              100 * e.at("interval").at(1).get<double>());
+    s.fields["rates"][name] = e.at("rate");
+  }
+  if (d.contains("policy_absent")) s.text += "insertion: " + d.at("policy_absent").get<std::string>() + "\n";
+  return s;
 }
 
 std::vector<learn::TrainRecord> train_insertion_policy(const TrainRequest& request, planner::Executor& executor,

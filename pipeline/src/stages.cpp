@@ -3,6 +3,7 @@
 #include "stages.h"
 
 #include "tandem/fixture/fixture.h"
+#include "tandem/pipeline/insertion.h"
 #include "tandem/planner/grasps.h"
 #include "tandem/planner/motion.h"
 #include "tandem/planner/precedence.h"
@@ -171,6 +172,13 @@ void register_builtin_stages(Registry& registry) {
        planner::motion_json, [](const json& d, const Context& c) { return planner::motion_from_json(d, c.assembly()); },
        nullptr, [](const json& d) { return summary_of(planner::motion_summary(d)); }, "",
        [](const MotionResult& r, const Context&) { return motion_trajectories(r); }}));
+
+  registry.add(make_stage<InsertionStageResult>(
+      "insertion", {"precedence", "motion"},
+      {run_insertion_stage, [](const InsertionStageResult&) { return Outcome{}; },
+       [](const InsertionStageResult& r) { return r.document; },
+       [](const json& d, const Context&) { return insertion_stage_from_json(d); },
+       [](const InsertionStageResult& r, const Context&) { return r.files; }, insertion_stage_summary}));
 
   using sim::VerifyResult;
   registry.add(make_stage<VerifyResult>(

@@ -11,6 +11,10 @@
 
 namespace tandem::learn {
 
+/// The folder of the generalist shipped with tandem, `learn/policies/generalist/` (policy.pt, policy.json,
+/// train.log, the command that trained it); it holds no policy.pt until one is committed.
+std::filesystem::path shipped_generalist();
+
 /// policy.pt loaded with libtorch: the action mean of an observation, σ, and the policy.json beside it.
 class PolicyModel {
  public:

@@ -36,6 +36,31 @@ nlohmann::json evaluate_plan_insertions(const PlanResult& plan, const InsertionR
                                         planner::Executor& executor, const planner::CancelToken& cancel,
                                         planner::ProgressSink& progress);
 
+/// The `insertion` stage's settings (DESIGN.md pipeline step 7): the policy it runs beside open loop and the
+/// trials of each evaluation.
+struct InsertionStageOptions {
+  std::string policy;         ///< a policy folder; "" = the shipped generalist (learn::shipped_generalist())
+  std::size_t trials = 128;   ///< episodes per evaluation, spread round-robin over the insertion steps
+  sim::SocketMode socket = sim::SocketMode::Subassembly;
+};
+
+/// What the `insertion` stage leaves: insertion.json (tandem.insertion/1 with a `policy` field: the policy it ran,
+/// or null with the reason) and that policy's files, written as policy/policy.pt and policy/policy.json.
+struct InsertionStageResult {
+  nlohmann::json document;
+  std::vector<File> files;
+};
+
+/// Runs the `insertion` stage on a context that holds the precedence and motion results: every insertion step of
+/// the motion plan with socket noise, open loop and with the policy. Throws InputError when the policy folder
+/// is unreadable, Cancelled.
+InsertionStageResult run_insertion_stage(const Context& context, const planner::CancelToken& cancel,
+                                         planner::ProgressSink& progress);
+/// The stage's result from its document (the policy files read again from the folder it names). Throws InputError.
+InsertionStageResult insertion_stage_from_json(const nlohmann::json& document);
+/// The stage's lines for the CLI: each evaluation's overall rate, and which policy ran.
+Summary insertion_stage_summary(const nlohmann::json& document);
+
 /// What `tandem train` is asked to do.
 struct TrainRequest {
   std::vector<std::filesystem::path> plans;  ///< plan output folders (through motion)
