@@ -332,10 +332,29 @@ TEST(InsertionStage, RunsThePolicyBesideOpenLoopAndShipsItsFiles) {
         << f;
   }
 
-  // A policy folder that is not one is named; the run fails at that stage and nothing is half-written.
+  // A policy folder that is not one is named; the run fails at that stage.
   stage_options.policy = (tmp / "peg").string();
   o.stages.set(stage_options);
   const pl::PlanResult bad = pl::run_plan(tmp / "peg", o, executor, cancel, quiet);
   EXPECT_EQ(bad.status, Status::Failed);
   EXPECT_NE(bad.error.find("policy.pt"), std::string::npos) << bad.error;
+
+  // Options for stages: a malformed one, an unknown stage and a bad assembly.json section are named.
+  const auto shape = tandem::test::run_tandem("plan " + (tmp / "peg").string() + " --out " + (tmp / "x").string() +
+                                              " --option insertion");
+  EXPECT_EQ(shape.code, 1);
+  EXPECT_NE(shape.output.find("expected STAGE.KEY=VALUE"), std::string::npos) << shape.output;
+  const auto lunch = tandem::test::run_tandem("plan " + (tmp / "peg").string() + " --out " + (tmp / "x").string() +
+                                              " --option lunch.train=1");
+  EXPECT_EQ(lunch.code, 1);
+  EXPECT_NE(lunch.output.find("unknown stage 'lunch'"), std::string::npos) << lunch.output;
+  {
+    std::ofstream f(tmp / "peg" / "assembly.json");
+    f << R"({"unit": "mm", "stage_options": {"insertion": 3}})";
+  }
+  const auto section = tandem::test::run_tandem("plan " + (tmp / "peg").string() + " --out " + (tmp / "x").string() +
+                                                " --stages load");
+  EXPECT_EQ(section.code, 1);
+  EXPECT_NE(section.output.find("field 'stage_options' must map stage names to objects"), std::string::npos)
+      << section.output;
 }

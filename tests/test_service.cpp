@@ -469,3 +469,73 @@ TEST(Service, OneLongLivedClientFetchesAndCancelsMoreThanTenTimes) {
     EXPECT_TRUE(after.state == JobState::CANCELLED || after.state == JobState::SUCCEEDED) << "cancel " << i;
   }
 }
+
+// train_insertion (stage_options.insertion): the job trains an assembly specialist, reports it on the progress topic,
+// keeps its checkpoint across a kill -9 and resumes there, and ships the trained policy; a second training job
+// cancels.
+TEST(Service, TrainInsertionResumesAfterAKillAndShipsTheSpecialist) {
+  TempDir dir;
+  ASSERT_EQ(run_tandem("example peg --out " + (dir / "peg").string()).code, 0);
+  tandem::client::SubmitOptions o;
+  o.seed = 4;
+  // 16 environments: an episode boundary (a checkpoint) every 127 epochs × 16 × 32 = 65 024 env-steps; two of them.
+  o.stage_options = {{"insertion", {{"train_insertion", 2 * 65024}, {"envs", 16}, {"trials", 32}}}};
+  o.stages = "insertion";
+  std::string job;
+  const fs::path checkpoint = dir / "data" / "jobs";
+  {
+    Daemon d(dir / "data", test_domain());
+    Client client(settings_for(d));
+    job = client.submit(tandem::client::make_request(dir / "peg", o, client.client_id())).job_id;
+    const fs::path file = checkpoint / job / "work" / "insertion" / "checkpoint.pt";
+    bool training_seen = false;
+    const JobInfo at_checkpoint = wait_until(client, job, [&](const JobInfo& j) {
+      training_seen = training_seen || j.message.find("training a specialist") != std::string::npos;
+      return j.terminal() || fs::exists(file);
+    });
+    ASSERT_FALSE(at_checkpoint.terminal()) << at_checkpoint.error;
+    EXPECT_TRUE(training_seen || at_checkpoint.stage == "insertion") << at_checkpoint.message;
+    d.kill9();
+  }
+  Daemon d(dir / "data", test_domain());
+  Client client(settings_for(d));
+  const JobInfo done = wait_until(client, job, [](const JobInfo& j) { return j.terminal(); });
+  ASSERT_EQ(done.state, JobState::SUCCEEDED) << done.error;
+  client.fetch(job, dir / "fetched");
+  const nlohmann::json doc = read_json(dir / "fetched" / "insertion.json");
+  EXPECT_EQ(doc.at("policy").at("trained_for_job"), true);
+  EXPECT_GE(doc.at("policy").at("resumed_from_steps").get<std::uint64_t>(), 65024u)
+      << "the restarted daemon went on from the checkpoint instead of training again";
+  ASSERT_EQ(doc.at("evaluations").size(), 2u);
+  EXPECT_EQ(doc.at("evaluations")[1].at("policy"), "specialist");
+  EXPECT_EQ(doc.at("evaluations")[1].at("trials"), 32);
+  const nlohmann::json info = read_json(dir / "fetched" / "policy" / "policy.json");
+  EXPECT_EQ(info.at("provenance").at("steps"), 2 * 65024);
+  EXPECT_TRUE(fs::file_size(dir / "fetched" / "policy" / "policy.pt") > 0);
+
+  // A misspelt option fails the job naming it; the daemon goes on serving.
+  tandem::client::SubmitOptions bad = o;
+  bad.stage_options = {{"insertion", {{"train_insertoin", 10}}}};
+  const std::string bad_job = client.submit(tandem::client::make_request(dir / "peg", bad, client.client_id())).job_id;
+  const JobInfo failed = wait_until(client, bad_job, [](const JobInfo& j) { return j.terminal(); });
+  EXPECT_EQ(failed.state, JobState::FAILED);
+  EXPECT_THAT(failed.error, HasSubstr("unknown option 'train_insertoin'"));
+
+  // Cancelled while it trains, the job ends CANCELLED.
+  tandem::client::SubmitOptions longer = o;
+  longer.seed = 5;
+  longer.stage_options["insertion"]["train_insertion"] = 100 * 65024;
+  const std::string long_job =
+      client.submit(tandem::client::make_request(dir / "peg", longer, client.client_id())).job_id;
+  const JobInfo training = wait_until(client, long_job, [](const JobInfo& j) {
+    return j.terminal() || j.message.find("training a specialist") != std::string::npos;
+  });
+  ASSERT_FALSE(training.terminal()) << training.error;
+  const auto t0 = std::chrono::steady_clock::now();
+  client.cancel(long_job);
+  const JobInfo cancelled = wait_until(client, long_job, [](const JobInfo& j) { return j.terminal(); });
+  EXPECT_EQ(cancelled.state, JobState::CANCELLED);
+  // Measured, not bounded (the target is 1 s): the training stops between env-steps or minibatches.
+  std::cout << "cancel to CANCELLED while training: "
+            << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
+}

@@ -111,8 +111,9 @@ idl::JobRequest make_request(const fs::path& path, const SubmitOptions& options,
     r.parts().push_back(std::move(p));
   }
   if (fs::exists(dir / "assembly.json")) r.assembly_json(read_file(dir / "assembly.json"));
-  if (options.repair) {
-    // The daemon reads repair from assembly.json: the request carries the user's file with the key added.
+  if (options.repair || !options.stage_options.empty()) {
+    // The daemon reads repair and stage options from assembly.json: the request carries the user's file with the
+    // keys added.
     nlohmann::json settings = nlohmann::json::object();
     if (!r.assembly_json().empty()) {
       try {
@@ -122,7 +123,9 @@ idl::JobRequest make_request(const fs::path& path, const SubmitOptions& options,
       }
       if (!settings.is_object()) throw ClientError((dir / "assembly.json").string() + ": expected a JSON object");
     }
-    settings["repair"] = true;
+    if (options.repair) settings["repair"] = true;
+    for (const auto& [stage, values] : options.stage_options.items())
+      for (const auto& [key, value] : values.items()) settings["stage_options"][stage][key] = value;
     r.assembly_json(settings.dump(2) + "\n");
   }
   if (fs::exists(dir / "config.json")) r.config_json(read_file(dir / "config.json"));

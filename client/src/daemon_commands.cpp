@@ -8,6 +8,7 @@
 #include "part_table.h"
 #include "progress.h"
 #include "tandem/client/client.h"
+#include "tandem/pipeline/pipeline.h"
 
 namespace tandem::client {
 
@@ -19,6 +20,7 @@ struct DaemonCommands::Options {
   std::string security, identity = "client";
   std::string dir, out, job;
   SubmitOptions submit_options;
+  std::vector<std::string> stage_options;  // --option STAGE.KEY=VALUE
   bool wait = false;
 };
 
@@ -74,6 +76,8 @@ DaemonCommands::DaemonCommands(CLI::App& app) : o_(std::make_unique<Options>()) 
   o.submit->add_option("--stages", o.submit_options.stages, "Stop after this stage");
   o.submit->add_flag("--repair", o.submit_options.repair,
                      "Repair the meshes before validation (sent as \"repair\": true in assembly.json)");
+  o.submit->add_option("--option", o.stage_options,
+                       "STAGE.KEY=VALUE: an option for a stage, sent in assembly.json's stage_options (repeatable)");
   o.submit->add_flag("--wait", o.wait, "Follow the progress until the job finishes (and fetch into --out)");
   o.submit->add_option("--out", o.out, "With --wait: fetch the artifacts into this folder");
   o.status = app.add_subcommand("status", "Print a job's state word (queued, running, succeeded, failed, cancelled)");
@@ -106,6 +110,8 @@ int DaemonCommands::run() {
     Client client(settings);
     if (o.submit->parsed()) {
       if (!o.out.empty() && !o.wait) throw ClientError("--out needs --wait (or use `tandem fetch JOB --out DIR`)");
+      for (const std::string& option : o.stage_options)
+        pipeline::parse_stage_option(option, o.submit_options.stage_options);
       const JobInfo first = client.submit(make_request(o.dir, o.submit_options, client.client_id()));
       if (!o.wait) {
         if (first.state == idl::JobState::FAILED) return report_final(first);

@@ -105,6 +105,7 @@ struct Trainer::Impl {
   std::uint64_t epoch = 0, total_epochs = 0;
   std::vector<TrainRecord> log;
   double seconds_before = 0.0;  // wall time of the runs before a resume
+  std::uint64_t resumed_steps = 0;
   nlohmann::json fingerprint;
 
   Impl(std::shared_ptr<const sim::InsertionScene> sc, std::unique_ptr<VecEnv> e, PpoSettings st, TrainOptions op,
@@ -381,6 +382,7 @@ struct Trainer::Impl {
       norm->count = count.item<double>();
     }
     epoch = meta.at("epoch").get<std::uint64_t>();
+    resumed_steps = steps();
     seconds_before = meta.at("seconds").get<double>();
     log.clear();
     for (const auto& r : meta.at("log"))
@@ -425,6 +427,7 @@ void Trainer::run(const planner::CancelToken& cancel, const std::function<void(c
 }
 
 std::uint64_t Trainer::steps() const { return impl_->steps(); }
+std::uint64_t Trainer::resumed_from() const { return impl_->resumed_steps; }
 const std::vector<TrainRecord>& Trainer::log() const { return impl_->log; }
 
 std::vector<float> Trainer::action_mean(const std::vector<float>& observations) const {

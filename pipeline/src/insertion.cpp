@@ -1,6 +1,7 @@
 #include "tandem/pipeline/insertion.h"
 
 #include <fstream>
+#include <optional>
 
 #include "tandem/learn/policy.h"
 #include "tandem/planner/error.h"
@@ -57,6 +58,19 @@ std::string read_bytes(const fs::path& file) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
+// A stretch [start, start + share] of the stage's progress bar for a part of its work.
+class ScaledProgress final : public planner::ProgressSink {
+ public:
+  ScaledProgress(planner::ProgressSink& to, double start, double share) : to_(to), start_(start), share_(share) {}
+  void progress(const std::string& stage, double fraction, const std::string& message) override {
+    to_.progress(stage, start_ + share_ * fraction, message);
+  }
+
+ private:
+  planner::ProgressSink& to_;
+  double start_, share_;
+};
+
 // The policy folder's files as the stage's artifacts.
 std::vector<File> policy_files(const fs::path& dir) {
   return {{"policy/policy.pt", read_bytes(dir / "policy.pt")}, {"policy/policy.json", read_bytes(dir / "policy.json")}};
@@ -64,43 +78,113 @@ std::vector<File> policy_files(const fs::path& dir) {
 
 }  // namespace
 
+namespace {
+
+// The request's options for the stage (stage_options.insertion), checked.
+struct RequestedInsertion {
+  std::uint64_t train_steps = 0;  // train_insertion: env-steps of a specialist trained for the job; 0: none
+  std::size_t envs = 256;
+  std::optional<std::size_t> trials;
+};
+
+RequestedInsertion requested_insertion(const nlohmann::json& o) {
+  RequestedInsertion r;
+  const auto count = [&](const char* key, std::uint64_t low) {
+    const nlohmann::json& v = o.at(key);
+    if (!v.is_number_integer() || v.get<std::int64_t>() < static_cast<std::int64_t>(low))
+      throw InputError(std::string("stage_options.insertion.") + key + ": expected an integer >= " +
+                       std::to_string(low) + ", got " + v.dump());
+    return v.get<std::uint64_t>();
+  };
+  for (const auto& [key, value] : o.items()) {
+    if (key == "train_insertion")
+      r.train_steps = count("train_insertion", 0);
+    else if (key == "envs")
+      r.envs = count("envs", 16);
+    else if (key == "trials")
+      r.trials = count("trials", 1);
+    else
+      throw InputError("stage_options.insertion: unknown option '" + key +
+                       "', expected train_insertion (env-steps), envs or trials");
+  }
+  return r;
+}
+
+}  // namespace
+
 InsertionStageResult run_insertion_stage(const Context& c, const planner::CancelToken& cancel,
                                          planner::ProgressSink& progress) {
   const auto& o = c.options<InsertionStageOptions>();
+  const RequestedInsertion req = requested_insertion(c.request_options("insertion"));
+  const std::size_t trials = req.trials.value_or(o.trials);
   const sim::InsertionSettings settings;
   std::vector<sim::InsertionTask> tasks =
       sim::insertion_tasks(c.assembly(), c.get<planner::PrecedenceResult>("precedence"),
                            c.get<planner::MotionResult>("motion"), c.workcell(), o.socket, settings);
-  // The policy: the one named, else the shipped generalist when one is committed.
-  const fs::path dir = o.policy.empty() ? learn::shipped_generalist() : fs::path(o.policy);
-  nlohmann::json policy = nullptr;
-  std::string absent;
-  std::shared_ptr<const learn::PolicyModel> model;
-  if (!o.policy.empty() || fs::exists(dir / "policy.pt")) {
-    model = learn::PolicyModel::load(dir);
-    policy = {{"name", model->info().value("name", dir.filename().string())}, {"dir", fs::absolute(dir).string()}};
-  } else {
-    absent = "no generalist is shipped yet (" + (dir / "policy.pt").string() + " is absent): open loop only";
-  }
+  if (req.train_steps > 0 && c.work_dir().empty())
+    throw InputError("stage_options.insertion.train_insertion: this run has no work folder to keep the training's "
+                     "checkpoint in");
   InsertionStageResult out;
+  nlohmann::json policy = nullptr;
   if (tasks.empty()) {
     out.document = {{"format", "tandem.insertion/1"}, {"tasks", nlohmann::json::array()},
-                    {"evaluations", nlohmann::json::array()}};
-  } else {
-    progress.progress("insertion", 0.0, "building the distance fields");
-    auto scene = std::make_shared<const sim::InsertionScene>(
-        std::vector<sim::InsertionSource>{{"plan", &c.assembly(), &c.workcell(), std::move(tasks)}}, settings,
-        c.executor());
-    // Both evaluations draw the same socket noise from the job's seed: the rates compare policies, not luck.
-    std::vector<sim::InsertionEvaluation> evaluations;
-    sim::OpenLoopPolicy open_loop;
-    evaluations.push_back(sim::evaluate_insertion(scene, open_loop, o.trials, c.seed(), c.executor(), cancel, progress));
-    if (model) {
-      learn::StochasticPolicy learned(model, c.seed());
-      evaluations.push_back(sim::evaluate_insertion(scene, learned, o.trials, c.seed(), c.executor(), cancel, progress));
-    }
-    out.document = sim::insertion_json(*scene, evaluations);
+                    {"evaluations", nlohmann::json::array()}, {"policy", nullptr}};
+    return out;
   }
+  progress.progress("insertion", 0.0, "building the distance fields");
+  auto scene = std::make_shared<const sim::InsertionScene>(
+      std::vector<sim::InsertionSource>{{"plan", &c.assembly(), &c.workcell(), std::move(tasks)}}, settings,
+      c.executor());
+  // The policy: a specialist trained for the job when asked, else the one named, else the shipped generalist.
+  fs::path dir = o.policy.empty() ? learn::shipped_generalist() : fs::path(o.policy);
+  std::string absent;
+  const double train_share = req.train_steps > 0 ? 0.8 : 0.0;  // of the stage's progress bar
+  std::uint64_t resumed_from = 0;
+  if (req.train_steps > 0) {
+    dir = c.work_dir() / "insertion" / "policy";
+    learn::PpoSettings ppo;
+    ppo.envs = req.envs;
+    learn::TrainOptions train;
+    train.steps = req.train_steps;
+    train.seed = c.seed();
+    train.checkpoint = c.work_dir() / "insertion" / "checkpoint.pt";
+    train.checkpoint_seconds = 0.0;  // every episode boundary: a killed daemon loses at most one episode's epochs
+    learn::Trainer trainer(scene, ppo, train, c.executor());
+    trainer.run(cancel, [&](const learn::TrainRecord& r) {
+      progress.progress("insertion", train_share * static_cast<double>(r.steps) / static_cast<double>(train.steps),
+                        planner::format("training a specialist: %llu of %llu env-steps, success %.1f %%",
+                                        static_cast<unsigned long long>(r.steps),
+                                        static_cast<unsigned long long>(train.steps), 100 * r.success_rate));
+    });
+    resumed_from = trainer.resumed_from();
+    trainer.save_policy(dir, {{"name", "specialist"},
+                              {"command", planner::format("stage_options.insertion.train_insertion=%llu envs=%zu",
+                                                          static_cast<unsigned long long>(req.train_steps), req.envs)},
+                              {"seed", c.seed()},
+                              {"socket", sim::to_string(o.socket)},
+                              {"plans", {"plan"}}});
+  } else if (o.policy.empty() && !fs::exists(dir / "policy.pt")) {
+    absent = "no generalist is shipped yet (" + (dir / "policy.pt").string() + " is absent): open loop only";
+  }
+  std::shared_ptr<const learn::PolicyModel> model;
+  if (absent.empty()) {
+    model = learn::PolicyModel::load(dir);
+    policy = {{"name", model->info().value("name", dir.filename().string())},
+              {"dir", fs::absolute(dir).string()},
+              {"trained_for_job", req.train_steps > 0}};
+    if (req.train_steps > 0) policy["resumed_from_steps"] = resumed_from;
+  }
+  // Both evaluations draw the same socket noise from the job's seed: the rates compare policies, not luck.
+  ScaledProgress eval_progress(progress, train_share, model ? 0.5 * (1 - train_share) : 1 - train_share);
+  std::vector<sim::InsertionEvaluation> evaluations;
+  sim::OpenLoopPolicy open_loop;
+  evaluations.push_back(sim::evaluate_insertion(scene, open_loop, trials, c.seed(), c.executor(), cancel, eval_progress));
+  if (model) {
+    learn::StochasticPolicy learned(model, c.seed());
+    ScaledProgress second(progress, train_share + 0.5 * (1 - train_share), 0.5 * (1 - train_share));
+    evaluations.push_back(sim::evaluate_insertion(scene, learned, trials, c.seed(), c.executor(), cancel, second));
+  }
+  out.document = sim::insertion_json(*scene, evaluations);
   out.document["policy"] = policy;
   if (!absent.empty()) out.document["policy_absent"] = absent;
   if (model) out.files = policy_files(dir);

@@ -65,12 +65,19 @@ const StageRun* PlanResult::stage(const std::string& name) const {
 namespace {
 // Stages of the design that this build may not have yet: named in the error, so a request for one is told that it
 // is not implemented rather than unknown.
-constexpr const char* kDesignStages[] = {"precedence", "grasps", "sequence", "fixture", "motion", "verify"};
+constexpr const char* kDesignStages[] = {"precedence", "grasps", "sequence", "fixture", "motion", "insertion", "verify"};
 
 std::string joined(const std::vector<std::string>& names) {
   std::string out;
   for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
   return out;
+}
+
+// The registered stages' names, for errors.
+std::string known_stages() {
+  std::vector<std::string> names;
+  for (const auto& s : Registry::instance().stages()) names.push_back(s->name());
+  return joined(names);
 }
 }  // namespace
 
@@ -118,8 +125,22 @@ std::vector<const Stage*> stages_until(const std::string& until) {
   return out;
 }
 
+void parse_stage_option(const std::string& option, nlohmann::json& into) {
+  const std::size_t dot = option.find('.'), eq = option.find('=');
+  if (dot == std::string::npos || eq == std::string::npos || dot == 0 || eq < dot + 2)
+    throw InputError("--option '" + option + "': expected STAGE.KEY=VALUE (for example insertion.train_insertion=200000)");
+  const std::string stage = option.substr(0, dot), key = option.substr(dot + 1, eq - dot - 1),
+                    text = option.substr(eq + 1);
+  if (!Registry::instance().find(stage))
+    throw InputError("--option '" + option + "': unknown stage '" + stage + "', expected one of: " + known_stages());
+  nlohmann::json value = nlohmann::json::parse(text, nullptr, false);
+  if (value.is_discarded()) value = text;
+  into[stage][key] = std::move(value);
+}
+
 PlanOptions plan_options(const PlanRequest& request) {
   PlanOptions o;
+  for (const std::string& option : request.options) parse_stage_option(option, o.load.stage_options);
   o.workcell = request.workcell;
   o.seed = request.seed;
   o.load.max_parts = request.max_parts;
@@ -176,8 +197,13 @@ void run_stages(PlanResult& r, std::shared_ptr<const planner::Assembly> assembly
                 std::shared_ptr<const planner::Workcell> workcell, const std::vector<const Stage*>& plan,
                 const PlanOptions& options, planner::Executor& executor, const planner::CancelToken& cancel,
                 planner::ProgressSink& progress) {
+  // Every stage a request gives options to is one: a misspelt name is refused before any planning.
+  for (const auto& [stage, values] : assembly->stage_options.items())
+    if (!Registry::instance().find(stage))
+      throw InputError("stage_options: unknown stage '" + stage + "', expected one of: " + known_stages());
   r.context =
       std::make_shared<Context>(std::move(assembly), std::move(workcell), options.seed, options.stages, executor);
+  r.context->set_work_dir(options.work_dir);
   for (const Stage* stage : plan) {
     const std::string& name = stage->name();
     if (auto it = options.resume.find(name); it != options.resume.end()) {
@@ -303,6 +329,7 @@ nlohmann::json report_json(const PlanResult& r) {
     if (a->base_part) j["input"]["base_part"] = *a->base_part;
     // Present only for repaired or STEP input, so other reports stay as they were.
     if (a->repair) j["input"]["repair"] = true;
+    if (!a->stage_options.empty()) j["input"]["stage_options"] = a->stage_options;
     if (a->step)
       j["input"]["step"] = {{"linear_deflection_m", a->step->linear_deflection_m},
                             {"angular_deflection_rad", a->step->angular_deflection_rad}};

@@ -31,11 +31,13 @@ fs::path assembly_path(const fs::path& out, const json& report, const PlanFolder
                    fs::absolute(out).parent_path().string() + "); pass --assembly DIR");
 }
 
-// The load options the plan ran with, as far as report.json records them (unit, repair, STEP tessellation).
+// The load options the plan ran with, as far as report.json records them (unit, repair, STEP tessellation, stage
+// options).
 planner::LoadOptions load_options(const json& input) {
   planner::LoadOptions o;
   if (input.contains("unit")) o.unit = planner::parse_unit(input.at("unit").get<std::string>(), "report input.unit");
   o.repair = input.value("repair", false);
+  if (input.contains("stage_options")) o.stage_options = input.at("stage_options");
   if (input.contains("step")) {
     o.step.linear_deflection_m = input.at("step").at("linear_deflection_m").get<double>();
     o.step.angular_deflection_rad = input.at("step").at("angular_deflection_rad").get<double>();

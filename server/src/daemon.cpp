@@ -498,6 +498,7 @@ pipeline::PlanOptions Daemon::job_options(const JobRecord& rec) {
   request.stages = rec.stages;
   request.max_parts = options_.limits.max_parts;
   pipeline::PlanOptions opt = pipeline::plan_options(request);
+  opt.work_dir = job_dir(rec.job_id) / "work";  // kept across attempts: a stage resumes its partial work there
   // Stages finished in an earlier attempt resume from their stored output; a checkpoint that no longer parses
   // is recomputed rather than trusted.
   for (const auto& c : store_->stage_checkpoints(rec.job_id)) {

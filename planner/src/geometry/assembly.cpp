@@ -130,6 +130,7 @@ struct Settings {
   bool repair = false;
   std::optional<double> repair_tolerance, repair_max_hole;  // in the declared unit
   bool split_objects = false;
+  Json stage_options = Json::object();
   std::optional<double> linear_deflection;   // in the declared unit
   std::optional<double> angular_deflection;  // radians
 };
@@ -140,7 +141,7 @@ void read_settings(const fs::path& file, bool fabrica, Settings& s) {
   static const std::vector<std::string> known_assembly{
       "unit",          "base_part",         "contact_eps",       "precedence", "max_penetration",  "format",
       "name",          "description",       "directions",        "repair",     "repair_tolerance", "repair_max_hole",
-      "split_objects", "linear_deflection", "angular_deflection"};
+      "split_objects", "linear_deflection", "angular_deflection", "stage_options"};
   static const std::vector<std::string> known_fabrica{"contact_eps", "col_th_path", "min_sep", "col_th_stable",
                                                       "precedence"};
   const auto& known = fabrica ? known_fabrica : known_assembly;
@@ -175,6 +176,15 @@ void read_settings(const fs::path& file, bool fabrica, Settings& s) {
     s.repair_tolerance = positive(j, "repair_tolerance", file);
     s.repair_max_hole = positive(j, "repair_max_hole", file);
     if (auto o = field<bool>(j, "split_objects", file, "true or false")) s.split_objects = *o;
+    if (j.contains("stage_options")) {
+      const Json& so = j.at("stage_options");
+      bool ok = so.is_object();
+      for (auto it = so.begin(); ok && it != so.end(); ++it) ok = it.value().is_object();
+      if (!ok)
+        throw InputError(file.string() + ": field 'stage_options' must map stage names to objects of options " +
+                         "({\"insertion\": {\"train_insertion\": 200000}}), got " + so.dump());
+      s.stage_options = so;
+    }
     s.linear_deflection = positive(j, "linear_deflection", file);
     if (auto a = field<double>(j, "angular_deflection", file, "a number (radians)")) {
       if (!(*a > 0 && *a < M_PI))
@@ -553,6 +563,9 @@ Assembly assemble(const fs::path& path, const Settings& settings, std::vector<Lo
   a.extra_precedence = settings.precedence;
   a.directions = settings.directions;
   a.warnings = settings.warnings;
+  a.stage_options = settings.stage_options;
+  for (const auto& [stage, values] : options.stage_options.items())
+    for (const auto& [key, value] : values.items()) a.stage_options[stage][key] = value;
   std::vector<std::string> errors;
   for (auto& l : loaded) {
     if (!l.error.empty()) errors.push_back(l.error);

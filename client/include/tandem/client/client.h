@@ -7,6 +7,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -38,6 +39,9 @@ struct SubmitOptions {
   std::uint64_t seed = 0;
   std::string stages;             ///< stop after this stage ("" = every stage)
   bool repair = false;            ///< sent as "repair": true inside assembly.json (the request has no field of its own)
+  /// Options for stages, {stage: {key: value}} (the CLI's `--option STAGE.KEY=VALUE`): sent inside assembly.json's
+  /// "stage_options", over what the file says; the daemon's pipeline checks them.
+  nlohmann::json stage_options = nlohmann::json::object();
 };
 
 /// One artifact file written by fetch (size in bytes, lower-case hex SHA-256, verified).

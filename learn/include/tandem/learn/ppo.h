@@ -92,6 +92,8 @@ class Trainer {
   /// `cancel` fires (between epochs, or between minibatches).
   void run(const planner::CancelToken& cancel, const std::function<void(const TrainRecord&)>& on_epoch = {});
   std::uint64_t steps() const;
+  /// The env-steps of the checkpoint the last run() resumed from (0 when it started afresh).
+  std::uint64_t resumed_from() const;
   /// Every epoch's record so far (resumed runs include those before the checkpoint).
   const std::vector<TrainRecord>& log() const;
   /// Writes POLICY_DIR/policy.pt (insertion scenes only) (TorchScript: the actor with its observation normaliser; forward(obs[n, 3]) gives

@@ -41,6 +41,8 @@ struct PlanOptions {
   /// Stages finished by an earlier, interrupted run of the same job, by stage name: read back instead of
   /// recomputed. Loading is always redone (it is the cheap parse of the input that every later stage refers to).
   std::map<std::string, Checkpoint> resume;
+  /// A folder that survives a restart of the job (Context::work_dir): where a stage keeps partial work. Empty: none.
+  std::filesystem::path work_dir;
   /// Called when a stage finishes (not for resumed ones), so a caller can store its checkpoint durably.
   std::function<void(const std::string& stage, const Checkpoint&)> on_stage_done;
 };
@@ -55,7 +57,13 @@ struct PlanRequest {
   bool repair = false;  ///< `--repair`: repair the meshes before validation (also "repair" in assembly.json)
   std::size_t max_parts = planner::LoadOptions{}.max_parts;
   std::size_t max_triangles = planner::LoadOptions{}.max_triangles;
+  /// `--option STAGE.KEY=VALUE`, each as parse_stage_option reads it.
+  std::vector<std::string> options;
 };
+/// Adds one `STAGE.KEY=VALUE` option to `into` ({stage: {key: value}}): VALUE as JSON when it parses (numbers,
+/// true/false, quoted strings, arrays, objects), else as a string. Throws InputError naming the option when it is
+/// not of that shape or STAGE is not a registered stage.
+void parse_stage_option(const std::string& option, nlohmann::json& into);
 /// The options of a request; throws InputError for a bad unit or stage list (naming the field).
 PlanOptions plan_options(const PlanRequest& request);
 

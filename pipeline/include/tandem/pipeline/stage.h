@@ -7,6 +7,7 @@
 // one registration in pipeline/src/stages.cpp, and tests or extensions add their own through Registration.
 #include <any>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <memory>
@@ -102,6 +103,15 @@ class Context {
   const T& options() const {
     return options_.get<T>();
   }
+  /// The options the request gives stage `stage` (assembly.json "stage_options" and `--option`): an object, empty
+  /// when none. The stage checks its keys and values.
+  nlohmann::json request_options(const std::string& stage) const {
+    return assembly_->stage_options.contains(stage) ? assembly_->stage_options.at(stage) : nlohmann::json::object();
+  }
+  /// A folder that survives a restart of the same job, for a stage's partial work (a training checkpoint), or empty
+  /// when the run has none. A stage uses `work_dir() / name()`.
+  const std::filesystem::path& work_dir() const { return work_dir_; }
+  void set_work_dir(std::filesystem::path dir) { work_dir_ = std::move(dir); }
   /// The executor of the run; after run_plan returns, a serial one (the run's executor may be gone).
   planner::Executor& executor() const { return *executor_; }
   void set_executor(planner::Executor& executor) { executor_ = &executor; }
@@ -129,6 +139,7 @@ class Context {
   std::uint64_t seed_;
   StageOptions options_;
   planner::Executor* executor_;
+  std::filesystem::path work_dir_;
   std::map<std::string, std::any> results_;
 };
 

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <utility>
@@ -58,6 +59,9 @@ struct LoadOptions {
   RepairOptions repair_options;         ///< assembly.json "repair_tolerance" / "repair_max_hole" override these
   bool split_objects = false;           ///< each object of a mesh file is a part (also "split_objects": true)
   StepOptions step;                     ///< assembly.json "linear_deflection" / "angular_deflection" override
+  /// Per-stage options of the request (`--option STAGE.KEY=VALUE`), merged key by key over assembly.json's
+  /// "stage_options": {stage name: {key: value}}.
+  nlohmann::json stage_options = nlohmann::json::object();
 };
 
 /// Two parts whose bounding boxes touch at load, with their deepest initial interpenetration (metres).
@@ -84,6 +88,9 @@ struct Assembly {
   std::vector<std::pair<std::string, double>> timings;
   bool repair = false;              ///< meshes were repaired before validation (Part::repair says what changed)
   std::optional<StepOptions> step;  ///< the tessellation used, when a STEP file was read
+  /// Options a request gives stages, {stage name: {key: value}} (assembly.json "stage_options" and the
+  /// LoadOptions' ones over it); each stage checks its own, the pipeline that every name is a stage.
+  nlohmann::json stage_options = nlohmann::json::object();
 
   const Part* find(const std::string& id) const;
   std::size_t triangle_count() const;
