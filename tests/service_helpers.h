@@ -206,6 +206,14 @@ inline client::JobInfo wait_until(client::Client& c, const std::string& job,
   return j;
 }
 
+/// Waits until the job finishes (bounded), asserts it succeeded and fetches its artifacts into `out`; call it inside
+/// ASSERT_NO_FATAL_FAILURE.
+inline void fetch_succeeded(client::Client& c, const std::string& job, const std::filesystem::path& out) {
+  const client::JobInfo done = wait_until(c, job, [](const client::JobInfo& j) { return j.terminal(); });
+  ASSERT_EQ(done.state, idl::JobState::SUCCEEDED) << done.error;
+  c.fetch(job, out);
+}
+
 /// Waits until the job is inside `stage` or has finished (bounded); returns its status then.
 inline client::JobInfo wait_for_stage(client::Client& c, const std::string& job, const std::string& stage) {
   return wait_until(c, job, [&](const client::JobInfo& j) { return j.terminal() || j.stage == stage; });

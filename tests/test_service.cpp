@@ -27,6 +27,7 @@ using tandem::idl::JobState;
 using tandem::test::Daemon;
 using tandem::test::expect_daemon_matches_plan;
 using tandem::test::expect_same_artifacts;
+using tandem::test::fetch_succeeded;
 using tandem::test::kJobTimeout;
 using tandem::test::last_word;
 using tandem::test::peg_load_request;
@@ -314,9 +315,7 @@ TEST_P(KillDuringStage, RestartCompletesWithTheSameResult) {
   }
   Daemon d(dir / "data", test_domain());
   Client client(settings_for(d));
-  const JobInfo done = wait_until(client, job, [](const JobInfo& j) { return j.terminal(); });
-  ASSERT_EQ(done.state, JobState::SUCCEEDED) << done.error;
-  client.fetch(job, dir / "fetched");
+  ASSERT_NO_FATAL_FAILURE(fetch_succeeded(client, job, dir / "fetched"));
   expect_same_artifacts(dir / "plan", dir / "fetched");
   const auto rows = stage_rows(dir / "data" / "jobs.db", job);
   for (const auto& [name, n] : rows) EXPECT_EQ(n, 1) << name;
@@ -400,9 +399,7 @@ TEST(Service, CrashAfterACompletedStageResumesFromItsCheckpoint) {
     Daemon d(dir / "data", test_domain());
     Client client(settings_for(d));
     job = submit_stool(client, dir, 5);
-    const JobInfo done = wait_until(client, job, [](const JobInfo& j) { return j.terminal(); });
-    ASSERT_EQ(done.state, JobState::SUCCEEDED) << done.error;
-    client.fetch(job, dir / "first");
+    ASSERT_NO_FATAL_FAILURE(fetch_succeeded(client, job, dir / "first"));
     d.kill9();
   }
   // Put the store and the job folder in the state a kill -9 leaves between the commit of the last stage checkpoint
@@ -431,9 +428,7 @@ TEST(Service, CrashAfterACompletedStageResumesFromItsCheckpoint) {
   fs::remove_all(dir / "data" / "jobs" / job / "out");
   Daemon d(dir / "data", test_domain());
   Client client(settings_for(d));
-  const JobInfo done = wait_until(client, job, [](const JobInfo& j) { return j.terminal(); });
-  ASSERT_EQ(done.state, JobState::SUCCEEDED) << done.error;
-  client.fetch(job, dir / "second");
+  ASSERT_NO_FATAL_FAILURE(fetch_succeeded(client, job, dir / "second"));
   const auto report = read_json(dir / "second" / "report.json");
   ASSERT_EQ(report["stages"].size(), 4u);
   EXPECT_EQ(report["stages"][0].value("resumed", false), false) << "loading is always redone";
@@ -499,9 +494,7 @@ TEST(Service, TrainInsertionResumesAfterAKillAndShipsTheSpecialist) {
   }
   Daemon d(dir / "data", test_domain());
   Client client(settings_for(d));
-  const JobInfo done = wait_until(client, job, [](const JobInfo& j) { return j.terminal(); });
-  ASSERT_EQ(done.state, JobState::SUCCEEDED) << done.error;
-  client.fetch(job, dir / "fetched");
+  ASSERT_NO_FATAL_FAILURE(fetch_succeeded(client, job, dir / "fetched"));
   const nlohmann::json doc = read_json(dir / "fetched" / "insertion.json");
   EXPECT_EQ(doc.at("policy").at("trained_for_job"), true);
   EXPECT_GE(doc.at("policy").at("resumed_from_steps").get<std::uint64_t>(), 65024u)
