@@ -31,3 +31,6 @@ target_link_libraries(paper_tables PRIVATE tandem::pipeline tandem_progress)
 # The insertion environment (issue: Insertion simulation): throughput, memory and Table 3's open-loop row.
 add_executable(bench_insertion bench_insertion.cpp)
 target_link_libraries(bench_insertion PRIVATE tandem::pipeline)
+# Table 3 with the learned policies (issue: Insertion learning): specialists trained here, the shipped generalist.
+add_executable(bench_learn bench_learn.cpp)
+target_link_libraries(bench_learn PRIVATE tandem::pipeline)

@@ -18,7 +18,6 @@
 
 #include "bench_common.h"
 #include "tandem/planner/format.h"
-#include "tandem/planner/random.h"
 #include "tandem/sim/insertion.h"
 
 using namespace tandem::planner;
@@ -184,14 +183,10 @@ int main(int argc, char** argv) {
         env.reset(executor);
         // Open loop, or (--random) actions drawn from N(0, 1) as an untrained policy explores.
         std::vector<float> noise(3 * envs);
-        SplitMix rng(11);
+        GaussianPolicy explore(1.0, 11);
         auto act = [&]() -> const float* {
           if (!random_actions) return nullptr;
-          for (std::size_t i = 0; i < noise.size(); i += 2) {
-            const auto [z0, z1] = rng.normals();
-            noise[i] = static_cast<float>(z0);
-            if (i + 1 < noise.size()) noise[i + 1] = static_cast<float>(z1);
-          }
+          explore.act(nullptr, envs, noise.data());
           return noise.data();
         };
         for (int k = 0; k < settings.episode_steps; ++k) env.step(act(), executor);

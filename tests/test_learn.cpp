@@ -22,8 +22,7 @@ using tandem::test::PegScene;
 
 namespace {
 
-// A small, fast run on the aligned peg: episodes of 32 actions (so every epoch ends at an episode boundary and can
-// be checkpointed), 16 environments, one minibatch per pass.
+// A small, fast run on the aligned peg: episodes of 32 actions, 16 environments, one minibatch per pass.
 struct SmallRun {
   PpoSettings ppo;
   TrainOptions options;
@@ -57,17 +56,10 @@ class PointMass final : public VecEnv {
   int state_size() const override { return 3; }
   int action_size() const override { return 3; }
   int episode_steps() const override { return 32; }
-  const InsertionBatch& reset(Executor& ex) override { return restart(0, ex); }
-  const InsertionBatch& restart(std::uint64_t episode, Executor&) override {
-    episode_ = episode;
+  const InsertionBatch& reset(Executor&) override {
+    episode_ = 0;
     t_ = 0;
-    b_.observation.assign(3 * n_, 0);
-    b_.state.assign(3 * n_, 0);
-    b_.reward.assign(n_, 0);
-    b_.done.assign(n_, 0);
-    b_.final_state.assign(3 * n_, 0);
-    b_.success.assign(n_, 0);
-    b_.final_error.assign(n_, 0);
+    b_.assign(n_, 3, 3);
     for (std::size_t i = 0; i < n_; ++i) start(i);
     return b_;
   }
@@ -98,6 +90,20 @@ class PointMass final : public VecEnv {
   const InsertionBatch& batch() const override { return b_; }
   std::uint64_t episode() const override { return episode_; }
   nlohmann::json fingerprint() const override { return "point mass"; }
+  nlohmann::json save_state() const override {
+    return {{"pos", pos_}, {"goal", goal_}, {"episode", episode_}, {"t", t_}, {"observation", b_.observation},
+            {"state", b_.state}};
+  }
+  const InsertionBatch& restore_state(const nlohmann::json& j) override {
+    b_.assign(n_, 3, 3);
+    pos_ = j.at("pos").get<std::vector<double>>();
+    goal_ = j.at("goal").get<std::vector<double>>();
+    episode_ = j.at("episode");
+    t_ = j.at("t");
+    b_.observation = j.at("observation").get<std::vector<float>>();
+    b_.state = j.at("state").get<std::vector<float>>();
+    return b_;
+  }
 
  private:
   void start(std::size_t i) {
@@ -205,6 +211,10 @@ TEST(Trainer, SameSeedGivesTheSameWeightsOnAnyExecutor) {
 TEST(Trainer, ResumedRunEndsWithTheSameWeightsAsAnUninterruptedOne) {
   tandem::test::TempDir tmp;
   SmallRun run;
+  // Episodes of 48 actions against epochs of 32: the checkpoint after the second epoch is taken mid-episode, with
+  // plugs in contact.
+  run.settings.episode_steps = 48;
+  run.options.steps = 5 * 16 * 32;
   const PegScene s(0.0, run.settings);
   ThreadPoolExecutor pool(2);
   Trainer whole(s.scene, run.ppo, run.options, pool);

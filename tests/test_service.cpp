@@ -473,8 +473,9 @@ TEST(Service, TrainInsertionResumesAfterAKillAndShipsTheSpecialist) {
   ASSERT_EQ(run_tandem("example peg --out " + (dir / "peg").string()).code, 0);
   tandem::client::SubmitOptions o;
   o.seed = 4;
-  // 16 environments: an episode boundary (a checkpoint) every 127 epochs × 16 × 32 = 65 024 env-steps; two of them.
-  o.stage_options = {{"insertion", {{"train_insertion", 2 * 65024}, {"envs", 16}, {"trials", 32}}}};
+  // 16 environments, 64 epochs of 16 × 32 env-steps, a checkpoint after every epoch (mid-episode: 127 actions each).
+  o.stage_options = {
+      {"insertion", {{"train_insertion", 64 * 512}, {"envs", 16}, {"trials", 32}, {"checkpoint_seconds", 0}}}};
   o.stages = "insertion";
   std::string job;
   const fs::path checkpoint = dir / "data" / "jobs";
@@ -497,13 +498,13 @@ TEST(Service, TrainInsertionResumesAfterAKillAndShipsTheSpecialist) {
   ASSERT_NO_FATAL_FAILURE(fetch_succeeded(client, job, dir / "fetched"));
   const nlohmann::json doc = read_json(dir / "fetched" / "insertion.json");
   EXPECT_EQ(doc.at("policy").at("trained_for_job"), true);
-  EXPECT_GE(doc.at("policy").at("resumed_from_steps").get<std::uint64_t>(), 65024u)
+  EXPECT_GT(doc.at("policy").at("resumed_from_steps").get<std::uint64_t>(), 0u)
       << "the restarted daemon went on from the checkpoint instead of training again";
   ASSERT_EQ(doc.at("evaluations").size(), 2u);
   EXPECT_EQ(doc.at("evaluations")[1].at("policy"), "specialist");
   EXPECT_EQ(doc.at("evaluations")[1].at("trials"), 32);
   const nlohmann::json info = read_json(dir / "fetched" / "policy" / "policy.json");
-  EXPECT_EQ(info.at("provenance").at("steps"), 2 * 65024);
+  EXPECT_EQ(info.at("provenance").at("steps"), 64 * 512);
   EXPECT_TRUE(fs::file_size(dir / "fetched" / "policy" / "policy.pt") > 0);
 
   // A misspelt option fails the job naming it; the daemon goes on serving.
@@ -517,7 +518,7 @@ TEST(Service, TrainInsertionResumesAfterAKillAndShipsTheSpecialist) {
   // Cancelled while it trains, the job ends CANCELLED.
   tandem::client::SubmitOptions longer = o;
   longer.seed = 5;
-  longer.stage_options["insertion"]["train_insertion"] = 100 * 65024;
+  longer.stage_options["insertion"]["train_insertion"] = 10000 * 512;
   const std::string long_job =
       client.submit(tandem::client::make_request(dir / "peg", longer, client.client_id())).job_id;
   const JobInfo training = wait_until(client, long_job, [](const JobInfo& j) {

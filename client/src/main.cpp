@@ -165,7 +165,8 @@ int main(int argc, char** argv) {
   std::size_t evaluate_workers = 0;
   evaluate->add_option("OUT_DIR", evaluate_out, "Output folder of `tandem plan --out` (through motion)")->required();
   evaluate->add_option("--policy", evaluate_request.policy,
-                       "openloop, or a policy folder of `tandem train` (policy.pt, policy.json)")
+                       "openloop, gaussian (residuals from N(0, 1), as an untrained policy explores), or a policy folder of "
+                       "`tandem train` (policy.pt, policy.json)")
       ->capture_default_str();
   evaluate->add_option("--trials", evaluate_request.trials, "Episodes in all, spread round-robin over the steps")
       ->capture_default_str();
@@ -197,7 +198,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   train->add_option("--name", train_request.name, "The policy's name in reports (default: the folder's name)");
   train->add_option("--checkpoint-seconds", train_request.train.checkpoint_seconds,
-                    "Least time between checkpoints (taken at episode boundaries)")
+                    "Least time between checkpoints (taken after an epoch)")
       ->capture_default_str();
   train->add_option("--workers", train_workers, "Worker threads (0 = number of cores)")->capture_default_str();
 

@@ -6,7 +6,6 @@
 #include <fstream>
 
 #include "tandem/planner/error.h"
-#include "tandem/planner/random.h"
 
 namespace tandem::learn {
 
@@ -70,16 +69,7 @@ StochasticPolicy::StochasticPolicy(std::shared_ptr<const PolicyModel> model, std
 
 void StochasticPolicy::act(const float* observations, std::size_t n, float* actions) {
   model_->mean(observations, n, actions);
-  if (deterministic_) return;
-  // Standard normals from SplitMix: the same numbers on every platform.
-  const Eigen::Vector3d sigma = model_->sigma();
-  planner::SplitMix rng(state_);
-  for (std::size_t i = 0; i < 3 * n; i += 2) {
-    const auto [z0, z1] = rng.normals();
-    actions[i] += static_cast<float>(sigma[static_cast<Eigen::Index>(i % 3)] * z0);
-    if (i + 1 < 3 * n) actions[i + 1] += static_cast<float>(sigma[static_cast<Eigen::Index>((i + 1) % 3)] * z1);
-  }
-  state_ = rng.next();
+  if (!deterministic_) sim::add_action_noise(actions, n, model_->sigma(), state_);
 }
 
 InsertionController::InsertionController(std::shared_ptr<const PolicyModel> model, const sim::PathFrame& frame,

@@ -67,7 +67,8 @@ class InsertionVecEnv final : public VecEnv {
   int action_size() const override { return 3; }
   int episode_steps() const override { return scene_->settings().episode_steps; }
   const sim::InsertionBatch& reset(planner::Executor& ex) override { return env_.reset(ex); }
-  const sim::InsertionBatch& restart(std::uint64_t e, planner::Executor& ex) override { return env_.restart(e, ex); }
+  nlohmann::json save_state() const override { return env_.state(); }
+  const sim::InsertionBatch& restore_state(const nlohmann::json& state) override { return env_.restore(state); }
   const sim::InsertionBatch& step(const float* a, planner::Executor& ex) override { return env_.step(a, ex); }
   const sim::InsertionBatch& batch() const override { return env_.batch(); }
   std::uint64_t episode() const override { return env_.episode(); }
@@ -309,12 +310,8 @@ struct Trainer::Impl {
     return rec;
   }
 
-  // At an epoch boundary that is also an episode boundary every environment is starting an episode, so the run's
-  // whole state is the networks, optimisers, normalisers, counters and the episode number.
-  bool at_episode_boundary() const {
-    return (epoch * static_cast<std::uint64_t>(s.horizon)) % static_cast<std::uint64_t>(env.episode_steps()) == 0;
-  }
-
+  // After an epoch the run's whole state is the networks, optimisers, normalisers, counters and the environments'
+  // state (mid-episode as a rule): the checkpoint holds all of it.
   void save_checkpoint(double seconds) const {
     torch::serialize::OutputArchive archive;
     const auto put = [&](const std::string& prefix, const torch::nn::Module& m) {
@@ -333,12 +330,15 @@ struct Trainer::Impl {
       archive.write(std::string(name) + ".var", norm->var);
       archive.write(std::string(name) + ".count", torch::tensor(norm->count, torch::kFloat64));
     }
-    nlohmann::json meta = {{"fingerprint", fingerprint}, {"epoch", epoch}, {"episode", env.episode()},
+    nlohmann::json meta = {{"fingerprint", fingerprint}, {"epoch", epoch},
                            {"seconds", seconds}, {"log", nlohmann::json::array()}};
     for (const auto& r : log)
       meta["log"].push_back({r.steps, r.episodes, r.success_rate, r.mean_reward, r.actor_loss, r.critic_loss,
                              r.entropy, r.sigma, r.seconds});
     archive.write("meta", c10::IValue(meta.dump()));
+    std::vector<std::uint8_t> env_state = nlohmann::json::to_cbor(env.save_state());
+    archive.write("env", torch::from_blob(env_state.data(), {static_cast<std::int64_t>(env_state.size())},
+                                          torch::kUInt8).clone());
     const fs::path tmp = o.checkpoint.string() + ".tmp";
     if (!o.checkpoint.parent_path().empty()) fs::create_directories(o.checkpoint.parent_path());
     archive.save_to(tmp.string());
@@ -389,7 +389,11 @@ struct Trainer::Impl {
       log.push_back({r[0].get<std::uint64_t>(), r[1].get<std::uint64_t>(), r[2].get<double>(), r[3].get<double>(),
                      r[4].get<double>(), r[5].get<double>(), r[6].get<double>(), r[7].get<double>(),
                      r[8].get<double>()});
-    env.restart(meta.at("episode").get<std::uint64_t>(), executor);
+    torch::Tensor env_state;
+    archive.read("env", env_state);
+    env_state = env_state.contiguous();
+    const std::uint8_t* bytes = env_state.data_ptr<std::uint8_t>();
+    env.restore_state(nlohmann::json::from_cbor(bytes, bytes + env_state.numel()));
   }
 };
 
@@ -418,8 +422,7 @@ void Trainer::run(const planner::CancelToken& cancel, const std::function<void(c
     m.log.push_back(rec);
     if (on_epoch) on_epoch(rec);
     const bool final = m.epoch == m.total_epochs;
-    if (!m.o.checkpoint.empty() && m.at_episode_boundary() &&
-        (final || rec.seconds - last_checkpoint >= m.o.checkpoint_seconds)) {
+    if (!m.o.checkpoint.empty() && (final || rec.seconds - last_checkpoint >= m.o.checkpoint_seconds)) {
       m.save_checkpoint(rec.seconds);
       last_checkpoint = rec.seconds;
     }

@@ -37,6 +37,8 @@ nlohmann::json evaluate_plan_insertions(const PlanResult& plan, const InsertionR
   nlohmann::json policy_field = nullptr;  // as the insertion stage writes it: the folder a learned policy came from
   if (request.policy == "openloop") {
     policy = std::make_unique<sim::OpenLoopPolicy>();
+  } else if (request.policy == "gaussian") {
+    policy = std::make_unique<sim::GaussianPolicy>(1.0, request.seed);
   } else {
     auto model = learn::PolicyModel::load(request.policy);
     policy_field = {{"name", model->info().value("name", fs::path(request.policy).filename().string())},
@@ -85,6 +87,7 @@ struct RequestedInsertion {
   std::uint64_t train_steps = 0;  // train_insertion: env-steps of a specialist trained for the job; 0: none
   std::size_t envs = 256;
   std::optional<std::size_t> trials;
+  double checkpoint_seconds = 60.0;
 };
 
 RequestedInsertion requested_insertion(const nlohmann::json& o) {
@@ -103,9 +106,13 @@ RequestedInsertion requested_insertion(const nlohmann::json& o) {
       r.envs = count("envs", 16);
     else if (key == "trials")
       r.trials = count("trials", 1);
+    else if (key == "checkpoint_seconds" && value.is_number() && value.get<double>() >= 0)
+      r.checkpoint_seconds = value.get<double>();
+    else if (key == "checkpoint_seconds")
+      throw InputError("stage_options.insertion.checkpoint_seconds: expected a number >= 0, got " + value.dump());
     else
       throw InputError("stage_options.insertion: unknown option '" + key +
-                       "', expected train_insertion (env-steps), envs or trials");
+                       "', expected train_insertion (env-steps), envs, trials or checkpoint_seconds");
   }
   return r;
 }
@@ -148,7 +155,7 @@ InsertionStageResult run_insertion_stage(const Context& c, const planner::Cancel
     train.steps = req.train_steps;
     train.seed = c.seed();
     train.checkpoint = c.work_dir() / "insertion" / "checkpoint.pt";
-    train.checkpoint_seconds = 0.0;  // every episode boundary: a killed daemon loses at most one episode's epochs
+    train.checkpoint_seconds = req.checkpoint_seconds;  // what a killed daemon loses at most
     learn::Trainer trainer(scene, ppo, train, c.executor());
     trainer.run(cancel, [&](const learn::TrainRecord& r) {
       progress.progress("insertion", train_share * static_cast<double>(r.steps) / static_cast<double>(train.steps),

@@ -255,14 +255,7 @@ InsertionEnv::InsertionEnv(std::shared_ptr<const InsertionScene> scene, std::siz
   std::iota(impl_->order.begin(), impl_->order.end(), 0);
   std::stable_sort(impl_->order.begin(), impl_->order.end(),
                    [&](std::size_t a, std::size_t b) { return impl_->envs[a].task < impl_->envs[b].task; });
-  InsertionBatch& b = impl_->batch;
-  b.observation.assign(3 * count, 0.0f);
-  b.state.assign(6 * count, 0.0f);
-  b.reward.assign(count, 0.0f);
-  b.done.assign(count, 0);
-  b.final_state.assign(6 * count, 0.0f);
-  b.success.assign(count, 0);
-  b.final_error.assign(count, 0.0f);
+  impl_->batch.assign(count);
 }
 
 InsertionEnv::~InsertionEnv() = default;
@@ -284,6 +277,81 @@ const InsertionBatch& InsertionEnv::restart(std::uint64_t episode, planner::Exec
     impl_->batch.reward[i] = 0.0f;
   });
   return impl_->batch;
+}
+
+namespace {
+
+template <class Matrix>
+std::vector<double> flat(const Matrix& m) {
+  return std::vector<double>(m.data(), m.data() + m.size());
+}
+
+template <class Matrix>
+void unflat(const nlohmann::json& j, Matrix& m) {
+  const auto v = j.get<std::vector<double>>();
+  if (v.size() != static_cast<std::size_t>(m.size())) throw nlohmann::json::other_error::create(501, "size", &j);
+  std::copy(v.begin(), v.end(), m.data());
+}
+
+}  // namespace
+
+nlohmann::json InsertionEnv::state() const {
+  nlohmann::json envs = nlohmann::json::array();
+  for (const Impl::Env& e : impl_->envs)
+    envs.push_back({{"task", e.task}, {"episode", e.episode}, {"t", e.t}, {"success", e.success},
+                    {"offset", flat(e.offset)}, {"rotation", flat(e.body.rotation)},
+                    {"position", flat(e.body.position)}, {"velocity", flat(e.body.velocity)},
+                    {"angular_velocity", flat(e.body.angular_velocity)},
+                    {"target_rotation", flat(e.target_rotation)}, {"target", flat(e.target)},
+                    {"points_tested", e.points_tested}, {"workspace", e.workspace.to_json()}});
+  const InsertionBatch& b = impl_->batch;
+  return {{"envs", envs},
+          {"steps", impl_->steps.load()},
+          {"batch",
+           {{"observation", b.observation}, {"state", b.state}, {"reward", b.reward}, {"done", b.done},
+            {"final_state", b.final_state}, {"success", b.success}, {"final_error", b.final_error}}}};
+}
+
+const InsertionBatch& InsertionEnv::restore(const nlohmann::json& state) {
+  Impl& m = *impl_;
+  try {
+    const nlohmann::json& envs = state.at("envs");
+    if (envs.size() != m.envs.size())
+      throw InputError("insertion environment state: " + std::to_string(envs.size()) + " environments, expected " +
+                       std::to_string(m.envs.size()));
+    for (std::size_t i = 0; i < m.envs.size(); ++i) {
+      Impl::Env& e = m.envs[i];
+      const nlohmann::json& j = envs[i];
+      if (j.at("task").get<std::size_t>() != e.task)
+        throw InputError("insertion environment state: environment " + std::to_string(i) + " runs another task");
+      e.episode = j.at("episode").get<std::uint64_t>();
+      e.t = j.at("t").get<int>();
+      e.success = j.at("success").get<bool>();
+      unflat(j.at("offset"), e.offset);
+      unflat(j.at("rotation"), e.body.rotation);
+      unflat(j.at("position"), e.body.position);
+      unflat(j.at("velocity"), e.body.velocity);
+      unflat(j.at("angular_velocity"), e.body.angular_velocity);
+      unflat(j.at("target_rotation"), e.target_rotation);
+      unflat(j.at("target"), e.target);
+      e.points_tested = j.at("points_tested").get<std::uint64_t>();
+      e.shapes = m.scene->shapes(e.task);
+      for (StaticShape& s : e.shapes) s.pose.pretranslate(e.offset);
+      e.workspace.from_json(j.at("workspace"));
+    }
+    m.steps = state.at("steps").get<std::uint64_t>();
+    const nlohmann::json& b = state.at("batch");
+    m.batch.observation = b.at("observation").get<std::vector<float>>();
+    m.batch.state = b.at("state").get<std::vector<float>>();
+    m.batch.reward = b.at("reward").get<std::vector<float>>();
+    m.batch.done = b.at("done").get<std::vector<std::uint8_t>>();
+    m.batch.final_state = b.at("final_state").get<std::vector<float>>();
+    m.batch.success = b.at("success").get<std::vector<std::uint8_t>>();
+    m.batch.final_error = b.at("final_error").get<std::vector<float>>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("insertion environment state: ") + e.what());
+  }
+  return m.batch;
 }
 
 const InsertionBatch& InsertionEnv::step(const float* actions, planner::Executor& executor) {
@@ -372,6 +440,21 @@ InsertionEvaluation evaluate_insertion(std::shared_ptr<const InsertionScene> sce
 
 // ---------------------------------------------------------------------------------------------------------------
 // insertion.json
+
+void add_action_noise(float* actions, std::size_t n, const Eigen::Vector3d& sigma, std::uint64_t& state) {
+  planner::SplitMix rng(state);
+  for (std::size_t i = 0; i < 3 * n; i += 2) {
+    const auto [z0, z1] = rng.normals();
+    actions[i] += static_cast<float>(sigma[static_cast<Eigen::Index>(i % 3)] * z0);
+    if (i + 1 < 3 * n) actions[i + 1] += static_cast<float>(sigma[static_cast<Eigen::Index>((i + 1) % 3)] * z1);
+  }
+  state = rng.next();
+}
+
+void GaussianPolicy::act(const float*, std::size_t n, float* actions) {
+  std::fill(actions, actions + 3 * n, 0.0f);
+  add_action_noise(actions, n, Eigen::Vector3d::Constant(sigma_), state_);
+}
 
 nlohmann::json insertion_json(const InsertionScene& scene, const std::vector<InsertionEvaluation>& evaluations) {
   using nlohmann::json;

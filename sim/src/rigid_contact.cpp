@@ -243,6 +243,65 @@ RigidBody make_body(SurfacePoints surface, const Matrix6d& inertia, double mass,
   return b;
 }
 
+namespace {
+
+nlohmann::json contacts_json(const std::vector<Contact>& contacts) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const Contact& c : contacts)
+    out.push_back({c.point.x(), c.point.y(), c.point.z(), c.normal.x(), c.normal.y(), c.normal.z(), c.distance,
+                   c.impulse, c.tag, c.point_index, c.exact});
+  return out;
+}
+
+std::vector<Contact> contacts_from_json(const nlohmann::json& j) {
+  std::vector<Contact> out;
+  for (const auto& c : j) {
+    const auto d = [&](int k) { return c.at(k).get<double>(); };
+    out.push_back({{d(0), d(1), d(2)}, {d(3), d(4), d(5)}, d(6), d(7), c.at(8).get<int>(), c.at(9).get<int>(),
+                   c.at(10).get<bool>()});
+  }
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json ContactWorkspace::to_json() const {
+  std::vector<double> points;
+  for (const auto& p : detected_point_) points.insert(points.end(), {p.x(), p.y(), p.z()});
+  return {{"travel", travel_},
+          {"detected_travel", detected_travel_},
+          {"detected_reach", detected_reach_},
+          {"detected_distance", detected_distance_},
+          {"detected_point", points},
+          {"lambda", lambda_},
+          {"clear_until", clear_until_},
+          {"group_clear_until", group_clear_until_},
+          {"contacts", contacts_json(contacts_)},
+          {"previous", contacts_json(previous_)},
+          {"points_tested", points_tested_}};
+}
+
+void ContactWorkspace::from_json(const nlohmann::json& j) {
+  try {
+    travel_ = j.at("travel").get<double>();
+    detected_travel_ = j.at("detected_travel").get<double>();
+    detected_reach_ = j.at("detected_reach").get<double>();
+    detected_distance_ = j.at("detected_distance").get<std::vector<double>>();
+    const auto points = j.at("detected_point").get<std::vector<double>>();
+    detected_point_.clear();
+    for (std::size_t k = 0; k + 2 < points.size(); k += 3)
+      detected_point_.emplace_back(points[k], points[k + 1], points[k + 2]);
+    lambda_ = j.at("lambda").get<std::vector<double>>();
+    clear_until_ = j.at("clear_until").get<std::vector<double>>();
+    group_clear_until_ = j.at("group_clear_until").get<std::vector<double>>();
+    contacts_ = contacts_from_json(j.at("contacts"));
+    previous_ = contacts_from_json(j.at("previous"));
+    points_tested_ = j.at("points_tested").get<std::size_t>();
+  } catch (const nlohmann::json::exception& e) {
+    throw planner::InputError(std::string("contact workspace state: ") + e.what());
+  }
+}
+
 void ContactWorkspace::reset() {
   travel_ = 0.0;
   lambda_.clear();

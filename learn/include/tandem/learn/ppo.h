@@ -47,8 +47,10 @@ class VecEnv {
   virtual int action_size() const = 0;
   virtual int episode_steps() const = 0;
   virtual const sim::InsertionBatch& reset(planner::Executor& executor) = 0;
-  /// Starts episode `episode` everywhere, as if stepped there (resuming from a checkpoint).
-  virtual const sim::InsertionBatch& restart(std::uint64_t episode, planner::Executor& executor) = 0;
+  /// The whole state of the environments, and back (a checkpoint taken at any epoch): a run restored from it
+  /// continues bit for bit. restore_state throws InputError for a state that is not of these environments.
+  virtual nlohmann::json save_state() const = 0;
+  virtual const sim::InsertionBatch& restore_state(const nlohmann::json& state) = 0;
   virtual const sim::InsertionBatch& step(const float* actions, planner::Executor& executor) = 0;
   virtual const sim::InsertionBatch& batch() const = 0;
   virtual std::uint64_t episode() const = 0;
@@ -60,8 +62,8 @@ class VecEnv {
 struct TrainOptions {
   std::uint64_t steps = 49'152'000;  ///< env-steps (the reference's 1500 epochs of 1024 × 32); rounded up to epochs
   std::uint64_t seed = 0;
-  std::filesystem::path checkpoint;  ///< resumed from when it exists; written at episode boundaries (empty: none)
-  double checkpoint_seconds = 180.0; ///< at least this long between checkpoints (0: at every episode boundary)
+  std::filesystem::path checkpoint;  ///< resumed from when it exists; written after epochs (empty: none)
+  double checkpoint_seconds = 180.0; ///< at least this long between checkpoints (0: after every epoch)
   std::size_t shards = 2;            ///< each minibatch's gradient is computed in this many parallel shards
 };
 

@@ -18,7 +18,9 @@ namespace tandem::pipeline {
 
 /// What an insertion evaluation is asked to do.
 struct InsertionRequest {
-  std::string policy = "openloop";  ///< "openloop", or a policy folder (policy.pt, policy.json)
+  /// "openloop"; "gaussian" (residuals from N(0, 1): what an untrained policy explores); or a policy folder
+  /// (policy.pt, policy.json)
+  std::string policy = "openloop";
   std::size_t trials = 1024;        ///< episodes in all, spread round-robin over the steps
   std::uint64_t seed = 0;           ///< the socket noise and the policy's action noise derive from it
   sim::SocketMode socket = sim::SocketMode::Subassembly;

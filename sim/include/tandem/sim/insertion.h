@@ -180,6 +180,16 @@ struct InsertionBatch {
   std::vector<float> final_state;      ///< n×6: where done, the critic state the episode ended in
   std::vector<std::uint8_t> success;   ///< n: where done, the episode's latched success
   std::vector<float> final_error;      ///< n: where done, |p − g_real| at the end, m
+  /// Zeroed arrays for n environments with observations and states of these sizes (3 and 6 here).
+  void assign(std::size_t n, int observation_size = 3, int state_size = 6) {
+    observation.assign(n * observation_size, 0.0f);
+    state.assign(n * state_size, 0.0f);
+    reward.assign(n, 0.0f);
+    done.assign(n, 0);
+    final_state.assign(n * state_size, 0.0f);
+    success.assign(n, 0);
+    final_error.assign(n, 0.0f);
+  }
 };
 
 /// N environments stepped together: environment i runs task (first + i) mod |tasks| and draws its socket noise from
@@ -199,6 +209,11 @@ class InsertionEnv {
   const InsertionBatch& restart(std::uint64_t episode, planner::Executor& executor);
   /// The episode environment 0 is in (all environments run in step).
   std::uint64_t episode() const;
+  /// The whole state of every environment (bodies, targets, contact caches, episode and step counters) and the last
+  /// batch: restore() on environments of the same scene, count, seed and first continues bit for bit (a training
+  /// checkpoint taken mid-episode). restore throws InputError for a state of another count or shape.
+  nlohmann::json state() const;
+  const InsertionBatch& restore(const nlohmann::json& state);
   /// What the last reset(), restart() or step() reported.
   const InsertionBatch& batch() const;
   /// One action per environment (n×3, the policy's raw outputs), or nullptr for open loop.
@@ -233,6 +248,23 @@ class OpenLoopPolicy final : public InsertionPolicy {
   std::string name() const override { return "openloop"; }
   bool open_loop() const override { return true; }
   void act(const float*, std::size_t, float*) override {}
+};
+
+/// Adds N(0, σ_k²) noise to actions (n×3, row-major) from the SplitMix stream at `state`, which it advances: the
+/// same numbers on every platform (the evaluation policies' action noise).
+void add_action_noise(float* actions, std::size_t n, const Eigen::Vector3d& sigma, std::uint64_t& state);
+
+/// Residual actions drawn from N(0, σ²) whatever the observation: what a policy explores before training (its mean
+/// near 0, σ = 1), the baseline that shows what training adds.
+class GaussianPolicy final : public InsertionPolicy {
+ public:
+  GaussianPolicy(double sigma, std::uint64_t seed) : sigma_(sigma), state_(seed) {}
+  std::string name() const override { return "gaussian"; }
+  void act(const float*, std::size_t n, float* actions) override;
+
+ private:
+  double sigma_;
+  std::uint64_t state_;
 };
 
 /// The outcome of one task over its trials.

@@ -6,6 +6,7 @@
 // Gauss–Seidel, then integrates (semi-implicit Euler). Deterministic: the same inputs give the same bits.
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <vector>
 
 #include "tandem/planner/geometry/mesh.h"
@@ -128,6 +129,10 @@ class ContactWorkspace {
   const std::vector<Contact>& contacts() const { return contacts_; }
   /// Surface points tested against a field in the last substep (the cost of a substep).
   std::size_t points_tested() const { return points_tested_; }
+  /// Everything it keeps between substeps (culling bounds, contacts, warm-start impulses), and back: a run restored
+  /// from it continues bit for bit (a training checkpoint taken mid-episode). from_json throws InputError.
+  nlohmann::json to_json() const;
+  void from_json(const nlohmann::json& state);
 
  private:
   friend void step_body(const RigidBody&, BodyState&, const Vector6d&, const std::vector<StaticShape>&,
