@@ -358,6 +358,11 @@ TEST(InsertionStage, RunsThePolicyBesideOpenLoopAndShipsItsFiles) {
                                               " --option lunch.train=1");
   EXPECT_EQ(lunch.code, 1);
   EXPECT_NE(lunch.output.find("unknown stage 'lunch'"), std::string::npos) << lunch.output;
+  const auto motion = tandem::test::run_tandem("plan " + (tmp / "peg").string() + " --out " + (tmp / "x").string() +
+                                               " --stages load --option motion.range=0.5");
+  EXPECT_EQ(motion.code, 1);
+  EXPECT_NE(motion.output.find("stage_options.motion: unknown option 'range', expected none"), std::string::npos)
+      << motion.output;
   {
     std::ofstream f(tmp / "peg" / "assembly.json");
     f << R"({"unit": "mm", "stage_options": {"insertion": 3}})";

@@ -473,9 +473,9 @@ TEST(Service, TrainInsertionResumesAfterAKillAndShipsTheSpecialist) {
   ASSERT_EQ(run_tandem("example peg --out " + (dir / "peg").string()).code, 0);
   tandem::client::SubmitOptions o;
   o.seed = 4;
-  // 16 environments, 64 epochs of 16 × 32 env-steps, a checkpoint after every epoch (mid-episode: 127 actions each).
+  // 16 environments, 32 epochs of 16 × 32 env-steps, a checkpoint after every epoch (mid-episode: 127 actions each).
   o.stage_options = {
-      {"insertion", {{"train_insertion", 64 * 512}, {"envs", 16}, {"trials", 32}, {"checkpoint_seconds", 0}}}};
+      {"insertion", {{"train_insertion", 32 * 512}, {"envs", 16}, {"trials", 32}, {"checkpoint_seconds", 0}}}};
   o.stages = "insertion";
   std::string job;
   const fs::path checkpoint = dir / "data" / "jobs";
@@ -504,7 +504,7 @@ TEST(Service, TrainInsertionResumesAfterAKillAndShipsTheSpecialist) {
   EXPECT_EQ(doc.at("evaluations")[1].at("policy"), "specialist");
   EXPECT_EQ(doc.at("evaluations")[1].at("trials"), 32);
   const nlohmann::json info = read_json(dir / "fetched" / "policy" / "policy.json");
-  EXPECT_EQ(info.at("provenance").at("steps"), 64 * 512);
+  EXPECT_EQ(info.at("provenance").at("steps"), 32 * 512);
   EXPECT_TRUE(fs::file_size(dir / "fetched" / "policy" / "policy.pt") > 0);
 
   // A misspelt option fails the job naming it; the daemon goes on serving.

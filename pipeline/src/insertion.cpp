@@ -110,14 +110,15 @@ RequestedInsertion requested_insertion(const nlohmann::json& o) {
       r.checkpoint_seconds = value.get<double>();
     else if (key == "checkpoint_seconds")
       throw InputError("stage_options.insertion.checkpoint_seconds: expected a number >= 0, got " + value.dump());
-    else
-      throw InputError("stage_options.insertion: unknown option '" + key +
-                       "', expected train_insertion (env-steps), envs, trials or checkpoint_seconds");
   }
   return r;
 }
 
 }  // namespace
+
+std::vector<std::string> insertion_stage_option_keys() {
+  return {"train_insertion", "envs", "trials", "checkpoint_seconds"};
+}
 
 InsertionStageResult run_insertion_stage(const Context& c, const planner::CancelToken& cancel,
                                          planner::ProgressSink& progress) {

@@ -197,10 +197,17 @@ void run_stages(PlanResult& r, std::shared_ptr<const planner::Assembly> assembly
                 std::shared_ptr<const planner::Workcell> workcell, const std::vector<const Stage*>& plan,
                 const PlanOptions& options, planner::Executor& executor, const planner::CancelToken& cancel,
                 planner::ProgressSink& progress) {
-  // Every stage a request gives options to is one: a misspelt name is refused before any planning.
-  for (const auto& [stage, values] : assembly->stage_options.items())
-    if (!Registry::instance().find(stage))
-      throw InputError("stage_options: unknown stage '" + stage + "', expected one of: " + known_stages());
+  // Every stage a request gives options to is one, and takes those keys: a misspelt name is refused before any
+  // planning.
+  for (const auto& [name, values] : assembly->stage_options.items()) {
+    const Stage* stage = Registry::instance().find(name);
+    if (!stage) throw InputError("stage_options: unknown stage '" + name + "', expected one of: " + known_stages());
+    const auto& keys = stage->option_keys();
+    for (const auto& [key, value] : values.items())
+      if (std::find(keys.begin(), keys.end(), key) == keys.end())
+        throw InputError("stage_options." + name + ": unknown option '" + key + "', expected " +
+                         (keys.empty() ? std::string("none (the stage takes no options)") : joined(keys)));
+  }
   r.context =
       std::make_shared<Context>(std::move(assembly), std::move(workcell), options.seed, options.stages, executor);
   r.context->set_work_dir(options.work_dir);

@@ -178,7 +178,8 @@ void register_builtin_stages(Registry& registry) {
       {run_insertion_stage, [](const InsertionStageResult&) { return Outcome{}; },
        [](const InsertionStageResult& r) { return r.document; },
        [](const json& d, const Context&) { return insertion_stage_from_json(d); },
-       [](const InsertionStageResult& r, const Context&) { return r.files; }, insertion_stage_summary}));
+       [](const InsertionStageResult& r, const Context&) { return r.files; }, insertion_stage_summary, "", nullptr,
+       insertion_stage_option_keys()}));
 
   using sim::VerifyResult;
   registry.add(make_stage<VerifyResult>(

@@ -60,6 +60,8 @@ InsertionStageResult run_insertion_stage(const Context& context, const planner::
                                          planner::ProgressSink& progress);
 /// The stage's result from its document (the policy files read again from the folder it names). Throws InputError.
 InsertionStageResult insertion_stage_from_json(const nlohmann::json& document);
+/// The stage_options keys the stage reads: train_insertion, envs, trials, checkpoint_seconds.
+std::vector<std::string> insertion_stage_option_keys();
 /// The stage's lines for the CLI: each evaluation's overall rate, and which policy ran.
 Summary insertion_stage_summary(const nlohmann::json& document);
 

@@ -170,6 +170,9 @@ class Stage {
   /// verify stage's the same with their verdicts (tandemd publishes the verified ones on rt/tandem/trajectory); none
   /// for a stage that neither plans nor checks motion. `context` holds the results of the stages it needs.
   virtual std::vector<JointTrajectory> trajectories(const std::any& result, const Context& context) const = 0;
+  /// The keys a request may give this stage in stage_options (Context::request_options); a run refuses any other
+  /// before planning. The stage checks the values.
+  virtual const std::vector<std::string>& option_keys() const = 0;
 };
 
 /// The typed functions of a stage with result type T; `files` and `summary` may be left empty, `trajectories` out.
@@ -183,6 +186,7 @@ struct StageFunctions {
   std::function<Summary(const nlohmann::json&)> summary;
   std::string document = "";  ///< the checkpoint's artifact file; empty: `<name>.json`
   std::function<std::vector<JointTrajectory>(const T&, const Context&)> trajectories = nullptr;  ///< may be left out
+  std::vector<std::string> options = {};  ///< the stage_options keys it reads (Stage::option_keys)
 };
 
 /// A Stage from typed functions: what one registration line in stages.cpp (or a test) builds.
@@ -208,6 +212,7 @@ std::shared_ptr<const Stage> make_stage(std::string name, std::vector<std::strin
     std::vector<JointTrajectory> trajectories(const std::any& r, const Context& c) const override {
       return f_.trajectories ? f_.trajectories(std::any_cast<const T&>(r), c) : std::vector<JointTrajectory>{};
     }
+    const std::vector<std::string>& option_keys() const override { return f_.options; }
 
    private:
     std::string name_;
