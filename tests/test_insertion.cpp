@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 
 #include "insertion_scenes.h"
 #include "test_helpers.h"
@@ -319,6 +320,14 @@ TEST(InsertionEvaluate, CliEvaluatesThePlanOfTheGeneratedPeg) {
   first["evaluations"][0].erase("seconds");
   second["evaluations"][0].erase("seconds");
   EXPECT_EQ(first, second);
+  // A plan folder whose insertion.json predates the `policy` field (same format) still reads back.
+  second.erase("policy");
+  {
+    std::ofstream f(tmp / "out" / "insertion.json");
+    f << second.dump(2);
+  }
+  const auto older = tandem::test::run_tandem("evaluate " + (tmp / "out").string() + " --trials 16 --seed 3");
+  EXPECT_EQ(older.code, 0) << older.output;
 }
 
 TEST(InsertionEvaluate, CliNamesTheProblemWithBadInput) {

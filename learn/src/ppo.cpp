@@ -390,7 +390,12 @@ struct Trainer::Impl {
                      r[4].get<double>(), r[5].get<double>(), r[6].get<double>(), r[7].get<double>(),
                      r[8].get<double>()});
     torch::Tensor env_state;
-    archive.read("env", env_state);
+    try {
+      archive.read("env", env_state);
+    } catch (const c10::Error&) {
+      throw InputError(o.checkpoint.string() + ": written by an older tandem, without the environments' state; "
+                       "remove it to train afresh");
+    }
     env_state = env_state.contiguous();
     const std::uint8_t* bytes = env_state.data_ptr<std::uint8_t>();
     env.restore_state(nlohmann::json::from_cbor(bytes, bytes + env_state.numel()));

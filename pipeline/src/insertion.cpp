@@ -200,12 +200,13 @@ InsertionStageResult run_insertion_stage(const Context& c, const planner::Cancel
 }
 
 InsertionStageResult insertion_stage_from_json(const nlohmann::json& d) {
-  if (!d.is_object() || d.value("format", "") != "tandem.insertion/1" || !d.contains("policy") ||
-      !d.contains("evaluations"))
-    throw InputError("insertion.json: expected a tandem.insertion/1 document with 'evaluations' and 'policy'");
+  if (!d.is_object() || d.value("format", "") != "tandem.insertion/1" || !d.contains("evaluations"))
+    throw InputError("insertion.json: expected a tandem.insertion/1 document with 'evaluations'");
   InsertionStageResult out;
   out.document = d;
-  if (!d.at("policy").is_null()) out.files = policy_files(d.at("policy").at("dir").get<std::string>());
+  // A document without `policy` (tandem evaluate before the stage existed) ran no policy whose files to ship.
+  if (d.contains("policy") && !d.at("policy").is_null())
+    out.files = policy_files(d.at("policy").at("dir").get<std::string>());
   return out;
 }
 
