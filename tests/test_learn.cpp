@@ -250,6 +250,45 @@ TEST(Trainer, ResumedRunEndsWithTheSameWeightsAsAnUninterruptedOne) {
   }
 }
 
+// A run that trains across sessions: paused at an episode start, its checkpoint holds no contact caches (smaller
+// than one taken mid-episode), and the run resumed from it ends with the weights of an uninterrupted one.
+TEST(Trainer, PausedAtAnEpisodeStartResumesFromASmallCheckpoint) {
+  tandem::test::TempDir tmp;
+  SmallRun run;
+  run.settings.episode_steps = 64;  // an episode start after every second epoch
+  run.options.steps = 6 * 16 * 32;
+  const PegScene s(0.0, run.settings);
+  ThreadPoolExecutor pool(2);
+  Trainer whole(s.scene, run.ppo, run.options, pool);
+  whole.run(CancelToken());
+  EXPECT_FALSE(whole.paused());
+
+  TrainOptions mid = run.options;  // the same run's checkpoint after its first epoch, mid-episode
+  mid.checkpoint = tmp / "mid.pt";
+  {
+    CancelToken cancel;
+    Trainer first(s.scene, run.ppo, mid, pool);
+    EXPECT_THROW(first.run(cancel, [&](const TrainRecord&) { cancel.cancel(); }), Cancelled);
+  }
+  run.options.checkpoint = tmp / "checkpoint.pt";
+  run.options.pause_after_seconds = 1e-9;  // pause at the first episode start
+  Trainer paused(s.scene, run.ppo, run.options, pool);
+  paused.run(CancelToken());
+  EXPECT_TRUE(paused.paused());
+  EXPECT_EQ(paused.steps(), 2u * 16 * 32);
+  EXPECT_LT(std::filesystem::file_size(run.options.checkpoint), std::filesystem::file_size(mid.checkpoint));
+
+  run.options.pause_after_seconds = 0.0;
+  Trainer resumed(s.scene, run.ppo, run.options, pool);
+  resumed.run(CancelToken());
+  EXPECT_FALSE(resumed.paused());
+  EXPECT_EQ(resumed.resumed_from(), 2u * 16 * 32);
+  EXPECT_EQ(resumed.parameters(), whole.parameters());
+  ASSERT_EQ(resumed.log().size(), whole.log().size());
+  for (std::size_t k = 0; k < whole.log().size(); ++k)
+    EXPECT_EQ(resumed.log()[k].success_rate, whole.log()[k].success_rate) << "epoch " << k;
+}
+
 TEST(TrainCli, TrainsOnThePlanOfTheGeneratedPegAndEvaluateRunsThePolicy) {
   tandem::test::TempDir tmp;
   ASSERT_EQ(tandem::test::run_tandem("example peg --out " + (tmp / "peg").string()).code, 0);

@@ -80,6 +80,13 @@ int run_train_command(TrainRequest request, std::size_t workers) {
                       format("%.2fM of %.2fM env-steps, success %s, sigma %.2f, %.0f s", r.steps / 1e6, total / 1e6,
                              rate.c_str(), r.sigma, r.seconds));
   });
+  if (!log.empty() && log.back().steps < total) {
+    std::printf("paused %s at %llu of %llu env-steps after %.0f s at an episode start; wrote %s/checkpoint.pt "
+                "(the same command resumes)\n",
+                request.out.filename().c_str(), static_cast<unsigned long long>(log.back().steps),
+                static_cast<unsigned long long>(total), log.back().seconds, request.out.c_str());
+    return 0;
+  }
   std::printf("trained %s: %llu env-steps in %.0f s; wrote %s/policy.pt and policy.json\n",
               request.out.filename().c_str(),
               static_cast<unsigned long long>(log.empty() ? 0 : log.back().steps),
@@ -199,6 +206,10 @@ int main(int argc, char** argv) {
   train->add_option("--name", train_request.name, "The policy's name in reports (default: the folder's name)");
   train->add_option("--checkpoint-seconds", train_request.train.checkpoint_seconds,
                     "Least time between checkpoints (taken after an epoch)")
+      ->capture_default_str();
+  train->add_option("--pause-after", train_request.train.pause_after_seconds,
+                    "Seconds of training after which the run stops at the next episode start with a small checkpoint "
+                    "(0: train to --steps)")
       ->capture_default_str();
   train->add_option("--workers", train_workers, "Worker threads (0 = number of cores)")->capture_default_str();
 

@@ -107,6 +107,7 @@ struct Trainer::Impl {
   std::vector<TrainRecord> log;
   double seconds_before = 0.0;  // wall time of the runs before a resume
   std::uint64_t resumed_steps = 0;
+  bool paused = false;
   nlohmann::json fingerprint;
 
   Impl(std::shared_ptr<const sim::InsertionScene> sc, std::unique_ptr<VecEnv> e, PpoSettings st, TrainOptions op,
@@ -421,18 +422,30 @@ void Trainer::run(const planner::CancelToken& cancel, const std::function<void(c
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return m.seconds_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   double last_checkpoint = elapsed();
+  const double started = elapsed();
+  m.paused = false;
   while (m.epoch < m.total_epochs) {
     TrainRecord rec = m.run_epoch(cancel);
     rec.seconds = elapsed();
     m.log.push_back(rec);
     if (on_epoch) on_epoch(rec);
     const bool final = m.epoch == m.total_epochs;
-    if (!m.o.checkpoint.empty() && (final || rec.seconds - last_checkpoint >= m.o.checkpoint_seconds)) {
+    const bool episode_start = m.epoch * static_cast<std::uint64_t>(m.s.horizon) %
+                                   static_cast<std::uint64_t>(m.env.episode_steps()) == 0;
+    const bool pause = !final && m.o.pause_after_seconds > 0 && episode_start &&
+                       rec.seconds - started >= m.o.pause_after_seconds;
+    if (!m.o.checkpoint.empty() && (final || pause || rec.seconds - last_checkpoint >= m.o.checkpoint_seconds)) {
       m.save_checkpoint(rec.seconds);
       last_checkpoint = rec.seconds;
     }
+    if (pause) {
+      m.paused = true;
+      return;
+    }
   }
 }
+
+bool Trainer::paused() const { return impl_->paused; }
 
 std::uint64_t Trainer::steps() const { return impl_->steps(); }
 std::uint64_t Trainer::resumed_from() const { return impl_->resumed_steps; }

@@ -26,29 +26,44 @@ sim::InsertionSource insertion_source(const PlanResult& plan, sim::SocketMode so
   return {name, &assembly, &workcell, sim::insertion_tasks(assembly, *precedence, *motion, workcell, socket, settings)};
 }
 
+namespace {
+
+// The scene of one plan's insertion steps (its distance fields are the slow part of building it).
+std::shared_ptr<const sim::InsertionScene> one_plan_scene(sim::InsertionSource source,
+                                                          const sim::InsertionSettings& settings,
+                                                          planner::Executor& executor, planner::ProgressSink& progress) {
+  progress.progress("insertion", 0.0, "building the distance fields");
+  return std::make_shared<const sim::InsertionScene>(std::vector<sim::InsertionSource>{std::move(source)}, settings,
+                                                     executor);
+}
+
+// insertion.json's `policy`: the learned policy's name and the folder its files came from.
+nlohmann::json policy_field(const learn::PolicyModel& model, const fs::path& dir) {
+  return {{"name", model.info().value("name", dir.filename().string())}, {"dir", fs::absolute(dir).string()}};
+}
+
+}  // namespace
+
 nlohmann::json evaluate_plan_insertions(const PlanResult& plan, const InsertionRequest& request,
                                         planner::Executor& executor, const planner::CancelToken& cancel,
                                         planner::ProgressSink& progress) {
-  progress.progress("insertion", 0.0, "building the distance fields");
-  auto scene = std::make_shared<const sim::InsertionScene>(
-      std::vector<sim::InsertionSource>{insertion_source(plan, request.socket, request.settings)}, request.settings,
-      executor);
+  auto scene = one_plan_scene(insertion_source(plan, request.socket, request.settings), request.settings, executor,
+                              progress);
   std::unique_ptr<sim::InsertionPolicy> policy;
-  nlohmann::json policy_field = nullptr;  // as the insertion stage writes it: the folder a learned policy came from
+  nlohmann::json field = nullptr;  // as the insertion stage writes it: the folder a learned policy came from
   if (request.policy == "openloop") {
     policy = std::make_unique<sim::OpenLoopPolicy>();
   } else if (request.policy == "gaussian") {
     policy = std::make_unique<sim::GaussianPolicy>(1.0, request.seed);
   } else {
     auto model = learn::PolicyModel::load(request.policy);
-    policy_field = {{"name", model->info().value("name", fs::path(request.policy).filename().string())},
-                    {"dir", fs::absolute(request.policy).string()}};
+    field = policy_field(*model, request.policy);
     policy = std::make_unique<learn::StochasticPolicy>(std::move(model), request.seed);
   }
   std::vector<sim::InsertionEvaluation> evaluations{
       sim::evaluate_insertion(scene, *policy, request.trials, request.seed, executor, cancel, progress)};
   nlohmann::json doc = sim::insertion_json(*scene, evaluations);
-  doc["policy"] = policy_field;
+  doc["policy"] = field;
   return doc;
 }
 
@@ -139,10 +154,7 @@ InsertionStageResult run_insertion_stage(const Context& c, const planner::Cancel
                     {"evaluations", nlohmann::json::array()}, {"policy", nullptr}};
     return out;
   }
-  progress.progress("insertion", 0.0, "building the distance fields");
-  auto scene = std::make_shared<const sim::InsertionScene>(
-      std::vector<sim::InsertionSource>{{"plan", &c.assembly(), &c.workcell(), std::move(tasks)}}, settings,
-      c.executor());
+  auto scene = one_plan_scene({"plan", &c.assembly(), &c.workcell(), std::move(tasks)}, settings, c.executor(), progress);
   // The policy: a specialist trained for the job when asked, else the one named, else the shipped generalist.
   fs::path dir = o.policy.empty() ? learn::shipped_generalist() : fs::path(o.policy);
   std::string absent;
@@ -177,9 +189,8 @@ InsertionStageResult run_insertion_stage(const Context& c, const planner::Cancel
   std::shared_ptr<const learn::PolicyModel> model;
   if (absent.empty()) {
     model = learn::PolicyModel::load(dir);
-    policy = {{"name", model->info().value("name", dir.filename().string())},
-              {"dir", fs::absolute(dir).string()},
-              {"trained_for_job", req.train_steps > 0}};
+    policy = policy_field(*model, dir);
+    policy["trained_for_job"] = req.train_steps > 0;
     if (req.train_steps > 0) policy["resumed_from_steps"] = resumed_from;
   }
   // Both evaluations draw the same socket noise from the job's seed: the rates compare policies, not luck.
@@ -229,6 +240,29 @@ Summary insertion_stage_summary(const nlohmann::json& d) {
   return s;
 }
 
+namespace {
+
+std::string train_log_line(const learn::TrainRecord& r) {
+  return planner::format("steps %llu episodes %llu success %.4f reward %.3f actor %.5f critic %.5f entropy %.4f "
+                         "sigma %.4f seconds %.1f\n",
+                         static_cast<unsigned long long>(r.steps), static_cast<unsigned long long>(r.episodes),
+                         r.success_rate, r.mean_reward, r.actor_loss, r.critic_loss, r.entropy, r.sigma, r.seconds);
+}
+
+// The log as the trainer holds it (resumed runs included, once each): the lines appended after the last checkpoint
+// of a killed run are replaced by the ones the resumed run trained again.
+void write_train_log(const fs::path& file, const std::vector<learn::TrainRecord>& records) {
+  const fs::path tmp = file.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    for (const auto& r : records) out << train_log_line(r);
+    if (!out) throw InputError(file.string() + ": cannot write the training log");
+  }
+  fs::rename(tmp, file);
+}
+
+}  // namespace
+
 std::vector<learn::TrainRecord> train_insertion_policy(const TrainRequest& request, planner::Executor& executor,
                                                        const planner::CancelToken& cancel,
                                                        const std::function<void(const learn::TrainRecord&)>& on_epoch) {
@@ -249,13 +283,13 @@ std::vector<learn::TrainRecord> train_insertion_policy(const TrainRequest& reque
   fs::create_directories(request.out);
   std::ofstream log(request.out / "train.log", std::ios::app);
   trainer.run(cancel, [&](const learn::TrainRecord& r) {
-    log << planner::format("steps %llu episodes %llu success %.4f reward %.3f actor %.5f critic %.5f entropy %.4f "
-                           "sigma %.4f seconds %.1f\n",
-                           static_cast<unsigned long long>(r.steps), static_cast<unsigned long long>(r.episodes),
-                           r.success_rate, r.mean_reward, r.actor_loss, r.critic_loss, r.entropy, r.sigma, r.seconds);
+    log << train_log_line(r);
     log.flush();
     if (on_epoch) on_epoch(r);
   });
+  log.close();
+  write_train_log(request.out / "train.log", trainer.log());
+  if (trainer.paused()) return trainer.log();
   nlohmann::json plan_names = nlohmann::json::array();
   for (const auto& s : sources) plan_names.push_back(s.name);
   trainer.save_policy(request.out, {{"name", request.name.empty() ? request.out.filename().string() : request.name},

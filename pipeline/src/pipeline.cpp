@@ -73,12 +73,6 @@ std::string joined(const std::vector<std::string>& names) {
   return out;
 }
 
-// The registered stages' names, for errors.
-std::string known_stages() {
-  std::vector<std::string> names;
-  for (const auto& s : Registry::instance().stages()) names.push_back(s->name());
-  return joined(names);
-}
 }  // namespace
 
 std::vector<std::string> stage_names() {
@@ -86,6 +80,15 @@ std::vector<std::string> stage_names() {
   for (const auto& s : Registry::instance().stages()) names.push_back(s->name());
   return names;
 }
+
+namespace {
+// The stages that take stage_options (every registered one; load takes none), for errors.
+std::string known_stages() {
+  std::vector<std::string> names = stage_names();
+  names.erase(names.begin());
+  return joined(names);
+}
+}  // namespace
 
 std::string parse_until(const std::string& list) {
   const std::vector<std::string> known = stage_names();

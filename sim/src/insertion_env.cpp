@@ -296,6 +296,19 @@ void unflat(const nlohmann::json& j, Matrix& m) {
 }  // namespace
 
 nlohmann::json InsertionEnv::state() const {
+  const InsertionBatch& b = impl_->batch;
+  nlohmann::json batch = {{"observation", b.observation}, {"state", b.state},   {"reward", b.reward},
+                          {"done", b.done},               {"final_state", b.final_state},
+                          {"success", b.success},         {"final_error", b.final_error}};
+  // At an episode start every environment is what start_episode makes of its episode number: the counters and the
+  // batch say it all, so a checkpoint taken there is kilobytes instead of the contact caches' tens of megabytes.
+  const bool at_start = std::all_of(impl_->envs.begin(), impl_->envs.end(), [](const Impl::Env& e) { return e.t == 0; });
+  if (at_start) {
+    std::vector<std::uint64_t> points;
+    for (const Impl::Env& e : impl_->envs) points.push_back(e.points_tested);
+    return {{"episode_start", impl_->envs.front().episode}, {"count", impl_->envs.size()},
+            {"points_tested", points}, {"steps", impl_->steps.load()}, {"batch", batch}};
+  }
   nlohmann::json envs = nlohmann::json::array();
   for (const Impl::Env& e : impl_->envs)
     envs.push_back({{"task", e.task}, {"episode", e.episode}, {"t", e.t}, {"success", e.success},
@@ -304,18 +317,48 @@ nlohmann::json InsertionEnv::state() const {
                     {"angular_velocity", flat(e.body.angular_velocity)},
                     {"target_rotation", flat(e.target_rotation)}, {"target", flat(e.target)},
                     {"points_tested", e.points_tested}, {"workspace", e.workspace.to_json()}});
-  const InsertionBatch& b = impl_->batch;
-  return {{"envs", envs},
-          {"steps", impl_->steps.load()},
-          {"batch",
-           {{"observation", b.observation}, {"state", b.state}, {"reward", b.reward}, {"done", b.done},
-            {"final_state", b.final_state}, {"success", b.success}, {"final_error", b.final_error}}}};
+  return {{"envs", envs}, {"steps", impl_->steps.load()}, {"batch", batch}};
 }
 
 const InsertionBatch& InsertionEnv::restore(const nlohmann::json& state) {
   Impl& m = *impl_;
   try {
-    const nlohmann::json& envs = state.at("envs");
+    if (state.contains("episode_start")) {
+      const std::size_t count = state.at("count").get<std::size_t>();
+      const auto points = state.at("points_tested").get<std::vector<std::uint64_t>>();
+      if (count != m.envs.size() || points.size() != m.envs.size())
+        throw InputError("insertion environment state: " + std::to_string(count) + " environments, expected " +
+                         std::to_string(m.envs.size()));
+      const std::uint64_t episode = state.at("episode_start").get<std::uint64_t>();
+      for (std::size_t i = 0; i < m.envs.size(); ++i) {
+        m.envs[i].episode = episode;
+        m.start_episode(i);
+        m.envs[i].points_tested = points[i];
+      }
+    } else {
+      restore_envs(state.at("envs"));
+    }
+    m.steps = state.at("steps").get<std::uint64_t>();
+    const nlohmann::json& b = state.at("batch");
+    m.batch.observation = b.at("observation").get<std::vector<float>>();
+    m.batch.state = b.at("state").get<std::vector<float>>();
+    m.batch.reward = b.at("reward").get<std::vector<float>>();
+    m.batch.done = b.at("done").get<std::vector<std::uint8_t>>();
+    m.batch.final_state = b.at("final_state").get<std::vector<float>>();
+    m.batch.success = b.at("success").get<std::vector<std::uint8_t>>();
+    m.batch.final_error = b.at("final_error").get<std::vector<float>>();
+    if (m.batch.observation.size() != 3 * m.envs.size() || m.batch.state.size() != 6 * m.envs.size())
+      throw InputError("insertion environment state: the batch is not of " + std::to_string(m.envs.size()) +
+                       " environments");
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("insertion environment state: ") + e.what());
+  }
+  return m.batch;
+}
+
+void InsertionEnv::restore_envs(const nlohmann::json& envs) {
+  Impl& m = *impl_;
+  {
     if (envs.size() != m.envs.size())
       throw InputError("insertion environment state: " + std::to_string(envs.size()) + " environments, expected " +
                        std::to_string(m.envs.size()));
@@ -339,19 +382,7 @@ const InsertionBatch& InsertionEnv::restore(const nlohmann::json& state) {
       for (StaticShape& s : e.shapes) s.pose.pretranslate(e.offset);
       e.workspace.from_json(j.at("workspace"));
     }
-    m.steps = state.at("steps").get<std::uint64_t>();
-    const nlohmann::json& b = state.at("batch");
-    m.batch.observation = b.at("observation").get<std::vector<float>>();
-    m.batch.state = b.at("state").get<std::vector<float>>();
-    m.batch.reward = b.at("reward").get<std::vector<float>>();
-    m.batch.done = b.at("done").get<std::vector<std::uint8_t>>();
-    m.batch.final_state = b.at("final_state").get<std::vector<float>>();
-    m.batch.success = b.at("success").get<std::vector<std::uint8_t>>();
-    m.batch.final_error = b.at("final_error").get<std::vector<float>>();
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(std::string("insertion environment state: ") + e.what());
   }
-  return m.batch;
 }
 
 const InsertionBatch& InsertionEnv::step(const float* actions, planner::Executor& executor) {

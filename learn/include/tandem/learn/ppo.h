@@ -65,6 +65,9 @@ struct TrainOptions {
   std::filesystem::path checkpoint;  ///< resumed from when it exists; written after epochs (empty: none)
   double checkpoint_seconds = 180.0; ///< at least this long between checkpoints (0: after every epoch)
   std::size_t shards = 2;            ///< each minibatch's gradient is computed in this many parallel shards
+  /// > 0: once this process has trained this long (s), stop at the next epoch that ends at an episode start and
+  /// checkpoint there (kilobytes, not the mid-episode contact caches): a run that trains across sessions.
+  double pause_after_seconds = 0.0;
 };
 
 /// One epoch of training: env-steps so far, the episodes that ended in it and their success rate, the mean reward
@@ -94,6 +97,8 @@ class Trainer {
   /// `cancel` fires (between epochs, or between minibatches).
   void run(const planner::CancelToken& cancel, const std::function<void(const TrainRecord&)>& on_epoch = {});
   std::uint64_t steps() const;
+  /// Whether the last run() stopped before the budget for options.pause_after_seconds.
+  bool paused() const;
   /// The env-steps of the checkpoint the last run() resumed from (0 when it started afresh).
   std::uint64_t resumed_from() const;
   /// Every epoch's record so far (resumed runs include those before the checkpoint).

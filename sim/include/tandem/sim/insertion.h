@@ -211,7 +211,9 @@ class InsertionEnv {
   std::uint64_t episode() const;
   /// The whole state of every environment (bodies, targets, contact caches, episode and step counters) and the last
   /// batch: restore() on environments of the same scene, count, seed and first continues bit for bit (a training
-  /// checkpoint taken mid-episode). restore throws InputError for a state of another count or shape.
+  /// checkpoint taken mid-episode). At an episode start it is only the counters and the batch (kilobytes: a
+  /// checkpoint small enough to keep in a repository). restore throws InputError for a state of another count or
+  /// shape.
   nlohmann::json state() const;
   const InsertionBatch& restore(const nlohmann::json& state);
   /// What the last reset(), restart() or step() reported.
@@ -230,6 +232,7 @@ class InsertionEnv {
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+  void restore_envs(const nlohmann::json& envs);  // the bodies and contact caches of a mid-episode state
 };
 
 /// Maps observations (n×3) to raw actions (n×3); stochastic policies draw their noise from their own seeded
