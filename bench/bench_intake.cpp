@@ -16,15 +16,12 @@
 #include "step_builder.h"
 #include "tandem/planner/geometry/assembly.h"
 #include "tandem/planner/geometry/repair.h"
+#include "tandem/planner/clock.h"
 
 using namespace tandem::planner;
 namespace fs = std::filesystem;
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 struct Peg {
   double x, y, radius, height;

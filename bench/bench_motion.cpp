@@ -17,13 +17,12 @@
 #include "paper.h"
 #include "tandem/fixture/fixture.h"
 #include "tandem/planner/motion.h"
+#include "tandem/planner/clock.h"
 
 using namespace tandem::planner;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // Cancels the token at the first report of a planned motion, recording when.
 class CancelOnPlanning final : public ProgressSink {

@@ -35,10 +35,12 @@
 #include "tandem/fixture/export.h"
 #include "tandem/idl/dds.h"
 #include "tandem/planner/geometry/examples.h"
+#include "tandem/planner/clock.h"
 
 namespace fs = std::filesystem;
 using tandem::client::Client;
 using tandem::client::JobInfo;
+using tandem::planner::seconds_since;
 using SteadyClock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
@@ -56,10 +58,6 @@ extern "C" void on_stop_signal(int sig) {
 std::uint64_t wall_ns() {
   return static_cast<std::uint64_t>(
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
-}
-
-double seconds_since(SteadyClock::time_point t0) {
-  return std::chrono::duration<double>(SteadyClock::now() - t0).count();
 }
 
 /// One tandemd child process: stdout and stderr go to `log`; SIGKILLed at destruction if still running.

@@ -24,6 +24,7 @@
 #include "progress.h"  // client/src: the progress bar of `tandem plan`
 #include "tandem/planner/format.h"
 #include "tandem/planner/sequence.h"
+#include "tandem/planner/clock.h"
 
 namespace {
 
@@ -33,6 +34,7 @@ using tandem::bench::kPaper;
 using tandem::bench::kPaperColumns;
 using tandem::bench::kPaperStages;
 using tandem::bench::Paper;
+using tandem::planner::seconds_since;
 using tandem::bench::paper_of;
 using tandem::planner::format;
 using tandem::planner::Status;
@@ -79,10 +81,6 @@ class AssemblyProgress final : public tandem::planner::ProgressSink {
   tandem::planner::ProgressSink& out_;
   std::string prefix_;
 };
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 /// The assembly's name: its folder's name (a trailing '/' ignored).
 std::string assembly_name(const fs::path& dir) {

@@ -421,6 +421,10 @@ TEST(Workcell, MalformedJsonNamesFileAndField) {
   e = error_of(write("truncated.json", good.substr(0, good.size() / 2)));
   EXPECT_NE(e.find("truncated.json"), std::string::npos) << e;
   EXPECT_NE(e.find("not valid JSON"), std::string::npos) << e;
+  // A number beyond a double's range is bad input like any other (not an internal error).
+  e = error_of(write("huge.json", replaced("\"rest\": [0.0,", "\"rest\": [1e999,")));
+  EXPECT_NE(e.find("huge.json"), std::string::npos) << e;
+  EXPECT_NE(e.find("not valid JSON"), std::string::npos) << e;
   e = error_of((dir / "absent.json").string());
   EXPECT_NE(e.find("absent.json"), std::string::npos) << e;
 }

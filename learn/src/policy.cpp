@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "tandem/planner/error.h"
+#include "tandem/planner/json.h"
 
 namespace tandem::learn {
 
@@ -24,14 +25,10 @@ fs::path shipped_generalist() { return fs::path(TANDEM_POLICY_DIR) / "generalist
 std::shared_ptr<const PolicyModel> PolicyModel::load(const fs::path& dir) {
   const fs::path pt = dir / "policy.pt", js = dir / "policy.json";
   if (!fs::exists(pt)) throw InputError(pt.string() + ": not found (a policy folder holds policy.pt and policy.json)");
-  std::ifstream in(js);
-  if (!in) throw InputError(js.string() + ": not found (a policy folder holds policy.pt and policy.json)");
+  if (!fs::is_regular_file(js))
+    throw InputError(js.string() + ": not found (a policy folder holds policy.pt and policy.json)");
   std::shared_ptr<PolicyModel> p(new PolicyModel);
-  try {
-    p->info_ = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(js.string() + ": not JSON (" + e.what() + ")");
-  }
+  p->info_ = planner::codec::read_json_file(js);
   if (p->info_.value("format", std::string()) != "tandem.policy/1")
     throw InputError(js.string() + ": expected format tandem.policy/1, got " + p->info_.value("format", std::string("none")));
   p->impl_ = std::make_unique<Impl>();

@@ -11,10 +11,12 @@
 #include "stages.h"
 #include "tandem/planner/error.h"
 #include "tandem/planner/json.h"
+#include "tandem/planner/clock.h"
 
 namespace tandem::pipeline {
 namespace fs = std::filesystem;
 using planner::InputError;
+using planner::seconds_since;
 
 // ---------------------------------------------------------------------------------------------------------------
 // Registry and context
@@ -158,10 +160,6 @@ PlanOptions plan_options(const PlanRequest& request) {
 // Running
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 /// After a run the context outlives the caller's executor: later reads (writing files) run serially.
 planner::Executor& idle_executor() {

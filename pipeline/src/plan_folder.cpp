@@ -49,16 +49,11 @@ planner::LoadOptions load_options(const json& input) {
 
 PlanInput plan_input(const fs::path& out, const PlanFolderOptions& options) {
   const fs::path file = out / "report.json";
-  std::ifstream in(file);
-  if (!in)
+  if (!fs::is_regular_file(file))
     throw InputError(file.string() + ": not found (is " + out.string() +
                      " the --out folder of `tandem plan` or `tandem fetch`?)");
   PlanInput p;
-  try {
-    p.report = json::parse(in);
-  } catch (const json::exception& e) {
-    throw InputError(file.string() + ": not JSON (" + e.what() + ")");
-  }
+  p.report = planner::codec::read_json_file(file);
   planner::codec::check_format(p.report, "tandem.report/1", file.string());
   planner::codec::read_document(file.string(), [&] {
     p.workcell = options.workcell.empty() ? p.report.at("input").value("workcell", std::string("panda"))
@@ -88,15 +83,14 @@ PlanResult read_plan(const fs::path& out, const PlanFolderOptions& options, plan
   o.until = kLoad;
   for (const auto& stage : Registry::instance().stages()) {
     const fs::path file = out / stage->document_file();
-    std::ifstream in(file);
-    if (!in) break;
+    if (!fs::is_regular_file(file)) break;
     json doc;
     try {
-      doc = json::parse(in);
-    } catch (const json::exception& e) {
+      doc = planner::codec::read_json_file(file);
+    } catch (const InputError& e) {
       PlanResult r;
       r.status = planner::Status::Failed;
-      r.error = file.string() + ": not JSON (" + e.what() + ")";
+      r.error = e.what();
       return r;
     }
     o.resume[stage->name()] = {std::move(doc), 0.0};

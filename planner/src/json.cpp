@@ -1,5 +1,7 @@
 #include "tandem/planner/json.h"
 
+#include <fstream>
+
 namespace tandem::planner::codec {
 
 using nlohmann::json;
@@ -72,6 +74,17 @@ std::string known_part(const Assembly& assembly, const json& j, const std::strin
   if (!assembly.find(id))
     throw InputError(what + ": " + where + " names part '" + id + "', which is not in the assembly");
   return id;
+}
+
+nlohmann::json read_json_file(const std::filesystem::path& file, const std::string& what) {
+  const std::string name = (what.empty() ? "" : what + " ") + file.string();
+  std::ifstream in(file);
+  if (!in) throw InputError(name + ": cannot open the file for reading");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number such as 1e999
+    throw InputError(name + ": not valid JSON (" + e.what() + ")");
+  }
 }
 
 }  // namespace tandem::planner::codec

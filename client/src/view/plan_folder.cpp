@@ -19,14 +19,8 @@ using planner::InputError;
 // The document at out/name, or null when the file is not there.
 json read_document(const fs::path& out, const std::string& name, const std::string& format) {
   const fs::path file = out / name;
-  std::ifstream in(file);
-  if (!in) return nullptr;
-  json doc;
-  try {
-    doc = json::parse(in);
-  } catch (const json::exception& e) {
-    throw InputError(file.string() + ": not JSON (" + e.what() + ")");
-  }
+  if (!fs::is_regular_file(file)) return nullptr;
+  json doc = planner::codec::read_json_file(file);
   planner::codec::check_format(doc, format, file.string());
   return doc;
 }

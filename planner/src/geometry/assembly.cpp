@@ -13,6 +13,8 @@
 #include "readers.h"
 #include "tandem/planner/error.h"
 #include "tandem/planner/geometry/solid.h"
+#include "tandem/planner/json.h"
+#include "tandem/planner/clock.h"
 
 namespace tandem::planner {
 namespace fs = std::filesystem;
@@ -88,16 +90,6 @@ std::string mm(double metres) {
   return o.str();
 }
 
-Json read_json(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string() + ": cannot open the file for reading");
-  try {
-    return Json::parse(in);
-  } catch (const Json::exception& e) {  // parse_error, and out_of_range for a number such as 1e999
-    throw InputError(file.string() + ": not valid JSON (" + e.what() + ")");
-  }
-}
-
 /// Reads `key` of `obj` as T, or throws naming the file, the field and the expected vs found type.
 template <class T>
 std::optional<T> field(const Json& obj, const char* key, const fs::path& file, const char* expected) {
@@ -136,7 +128,7 @@ struct Settings {
 };
 
 void read_settings(const fs::path& file, bool fabrica, Settings& s) {
-  const Json j = read_json(file);
+  const Json j = codec::read_json_file(file);
   if (!j.is_object()) throw InputError(file.string() + ": expected a JSON object, got " + std::string(j.type_name()));
   static const std::vector<std::string> known_assembly{
       "unit",          "base_part",         "contact_eps",       "precedence", "max_penetration",  "format",
@@ -640,10 +632,6 @@ void measure_contacts(Assembly& a, double tol, Executor& executor, const CancelT
     for (std::size_t k = 1; k < deep.size(); ++k) msg += "; " + deep[k];
     throw InputError(msg);
   }
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace

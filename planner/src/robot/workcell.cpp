@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "tandem/planner/error.h"
+#include "tandem/planner/json.h"
 #include "tandem/planner/paths.h"
 
 namespace tandem::planner {
@@ -131,16 +132,6 @@ class Reader {
   const json& j_;
   std::string file_, path_;
 };
-
-json read_json(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError("workcell file " + file.string() + ": not found or unreadable");
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw InputError("workcell file " + file.string() + ": not valid JSON (" + e.what() + ")");
-  }
-}
 
 // Root link, and the deepest link below it through revolute/continuous/fixed joints (most revolute joints, then
 // most joints, first in child order on ties): the chain a user's URDF means.
@@ -358,7 +349,7 @@ Workcell load_workcell(const std::string& name_or_file) {
     const std::filesystem::path urdf = std::filesystem::absolute(name_or_file);
     if (!std::filesystem::exists(urdf)) throw InputError("workcell URDF " + urdf.string() + ": file not found");
     const auto template_file = data_dir() / "workcells" / "panda.json";
-    json j = read_json(template_file);
+    json j = codec::read_json_file(template_file, "workcell file");
     const auto [base, tip] = longest_chain(urdf);
     j["name"] = urdf.stem().string();
     j["robot"] = {
@@ -382,7 +373,7 @@ Workcell load_workcell(const std::string& name_or_file) {
                        " (or give a workcell .json file or a robot .urdf file)");
     }
   }
-  return parse_workcell(read_json(file), file);
+  return parse_workcell(codec::read_json_file(file, "workcell file"), file);
 }
 
 }  // namespace tandem::planner

@@ -4,6 +4,7 @@
 // errors, and every value read back is bit-identical to the one written (nlohmann writes the shortest decimal that
 // round-trips a double), so a checkpoint reproduces its stage exactly.
 #include <Eigen/Geometry>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <type_traits>
@@ -39,6 +40,10 @@ void check_format(const nlohmann::json& doc, const std::string& format, const st
 /// in the assembly" otherwise.
 std::string known_part(const Assembly& assembly, const nlohmann::json& j, const std::string& what,
                        const std::string& where);
+
+/// The JSON document in `file`, or InputError "<what> <file>: cannot open the file for reading" / "...: not valid
+/// JSON (...)" — a number beyond a double's range (1e999) included. `what` ("workcell file") may be empty.
+nlohmann::json read_json_file(const std::filesystem::path& file, const std::string& what = "");
 
 /// Runs `read` and turns JSON type and key errors into InputError("<what>: malformed document (...)").
 template <class F>
