@@ -33,25 +33,32 @@ int main(int argc, char** argv) {
   std::string only, cache;
   double stability_seconds = 1.0;
   std::string contact = "field";
+  double transition = StabilityOptions().transition_velocity;
+  double friction_stiffness = StabilityOptions().friction_stiffness;
+  double damping_time = StabilityOptions().damping_time;
   for (int i = 1; i + 1 < argc; ++i) {
     if (!std::strcmp(argv[i], "--only")) only = argv[i + 1];
     if (!std::strcmp(argv[i], "--cache")) cache = argv[i + 1];
     if (!std::strcmp(argv[i], "--stability-seconds")) stability_seconds = std::atof(argv[i + 1]);
     if (!std::strcmp(argv[i], "--contact")) contact = argv[i + 1];
+    if (!std::strcmp(argv[i], "--transition-velocity")) transition = std::atof(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--friction-stiffness")) friction_stiffness = std::atof(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--damping-time")) damping_time = std::atof(argv[i + 1]);
   }
   const auto root = tandem::bench::fabrica_root(argv[0]);
   if (root.empty()) return 77;
   const Workcell workcell = load_workcell("panda");
   ThreadPoolExecutor executor(workers);
-  std::printf("command: %s --workers %zu%s%s --stability-seconds %g --contact %s (%zu threads)\n\n", argv[0], workers,
-              cache.empty() ? "" : " --cache ", cache.c_str(), stability_seconds, contact.c_str(),
-              executor.concurrency());
+  std::printf("command: %s --workers %zu%s%s --stability-seconds %g --contact %s --transition-velocity %g "
+              "--friction-stiffness %g --damping-time %g (%zu threads)\n\n",
+              argv[0], workers, cache.empty() ? "" : " --cache ", cache.c_str(), stability_seconds, contact.c_str(),
+              transition, friction_stiffness, damping_time, executor.concurrency());
   std::printf(
       "| assembly | arm motions | pass | simulated s | tracking wall s | worst tracking mrad | worst torque ratio | "
       "worst velocity ratio | steps | stable | at rest | stability simulated s | stability wall s | verification wall "
       "s "
-      "| worst drift mm / deg |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "| largest settle mm / deg | largest drift mm / deg |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   const char* names[] = {"beam", "car", "cooling_manifold", "gamepad", "plumbers_block"};
   std::vector<std::string> notes;
   for (const char* name : names) {
@@ -86,23 +93,31 @@ int main(int argc, char** argv) {
     }
     StabilityOptions so;
     so.duration = stability_seconds;
+    so.transition_velocity = transition;
+    so.friction_stiffness = friction_stiffness;
+    so.damping_time = damping_time;
     so.model = contact == "mesh" ? ContactModel::Mesh : ContactModel::Field;
     t0 = std::chrono::steady_clock::now();
     v.steps = verify_stability(sequence_subassemblies(a, *in.get<SequenceResult>("sequence"), workcell),
                                workcell.table_z, so, executor, cancel);
     const double step_wall = since(t0);
-    double drift = 0, turn = 0, step_simulated = 0;
+    double settle = 0, settle_turn = 0, drift = 0, turn = 0, step_simulated = 0;
     std::size_t stable = 0, at_rest = 0;
     for (const StabilityReport& r : v.steps) {
       stable += r.stable;
       at_rest += r.at_rest;
       step_simulated += r.simulated;
-      for (const PartStability& p : r.parts) drift = std::max(drift, p.displacement), turn = std::max(turn, p.rotation);
+      for (const PartStability& p : r.parts) {
+        settle = std::max(settle, p.settle_distance), settle_turn = std::max(settle_turn, p.settle_rotation);
+        drift = std::max(drift, p.drift_distance), turn = std::max(turn, p.drift_rotation);
+      }
     }
     std::printf(
-        "| %s | %zu | %zu | %.1f | %.2f | %.3g | %.3f | %.3f | %zu | %zu | %zu | %.2f | %.2f | %.2f | %.3g / %.3g |\n",
+        "| %s | %zu | %zu | %.1f | %.2f | %.3g | %.3f | %.3f | %zu | %zu | %zu | %.2f | %.2f | %.2f | %.3g / %.3g | "
+        "%.3g / %.3g |\n",
         name, v.tasks.size(), pass, simulated, task_wall, err * 1e3, torque, velocity, v.steps.size(), stable, at_rest,
-        step_simulated, step_wall, task_wall + step_wall, drift * 1e3, turn * 180 / M_PI);
+        step_simulated, step_wall, task_wall + step_wall, settle * 1e3, settle_turn * 180 / M_PI, drift * 1e3,
+        turn * 180 / M_PI);
     std::fflush(stdout);
     for (const auto& f : v.failures()) notes.push_back(std::string(name) + ": " + f);
   }

@@ -62,6 +62,27 @@ TEST(Cli, PlanPegWholePipelinePrintsThePlan) {
   EXPECT_THAT(plan.output, HasSubstr("fixture: board"));
   EXPECT_THAT(plan.output, HasSubstr("motion: "));
   EXPECT_EQ(read_json(dir / "out" / "motion.json")["status"], "succeeded");
+  // Verified: the peg comes to rest in its hole, and the summary names the largest settle.
+  const auto verification = read_json(dir / "out" / "verification.json");
+  EXPECT_EQ(verification["verdict"], "pass");
+  const auto& peg = verification["steps"][0]["parts"][1];
+  EXPECT_EQ(peg["id"], "peg");
+  EXPECT_TRUE(peg["failed"].is_null());
+  EXPECT_GE(peg["rest_time_s"].get<double>(), 0.0);
+  EXPECT_LT(peg["settle_m"].get<double>(), 3e-3);
+  EXPECT_THAT(plan.output, HasSubstr("largest settle: part 'peg' at step 1"));
+
+  // The stability bounds are request options: a settle bound below the peg's sag fails verify naming the part and
+  // the bound; a bound that is not a positive number is refused by name.
+  const CliRun strict = tandem_cli("plan " + (dir / "peg").string() + " --out " + (dir / "strict").string() +
+                                   " --seed 3 --stages verify --option verify.settle_mm=0.000001");
+  EXPECT_NE(strict.code, 0);
+  EXPECT_THAT(strict.output, HasSubstr("part 'peg' settles"));
+  EXPECT_THAT(strict.output, HasSubstr("bounds 1e-06 mm"));
+  const CliRun negative = tandem_cli("plan " + (dir / "peg").string() + " --out " + (dir / "neg").string() +
+                                     " --seed 3 --stages verify --option verify.drift_deg=-1");
+  EXPECT_NE(negative.code, 0);
+  EXPECT_THAT(negative.output, HasSubstr("stage_options.verify.drift_deg: expected a number > 0, got -1"));
 }
 
 TEST(Cli, PlanBeamReportMatchesSpec) {

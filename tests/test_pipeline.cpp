@@ -197,6 +197,21 @@ TEST(StageCheckpoint, CheckpointOfAnotherAssemblyIsRefusedByName) {
   EXPECT_THAT(wrong.result.error, HasSubstr("which is not in the assembly"));
 }
 
+// A checkpoint of an older document format (a job resumed after an upgrade, such as tandem.verification/1 before the
+// rest/settle/drift bounds) is not misread: its stage runs again and writes what a fresh run writes.
+TEST(StageCheckpoint, CheckpointOfAnOlderFormatRunsAgain) {
+  std::map<std::string, Checkpoint> old = peg().run.checkpoints;
+  old.at("precedence").document["format"] = "tandem.precedence/0";
+  const PlanRun again = plan(peg().dir / "peg", "sequence", old);
+  ASSERT_EQ(again.result.status, Status::Succeeded) << again.result.error;
+  ASSERT_EQ(again.result.stages.size(), peg().run.result.stages.size());
+  for (std::size_t k = 0; k < again.result.stages.size(); ++k) {
+    const auto& stage = again.result.stages[k];
+    EXPECT_EQ(stage.resumed, stage.name != "precedence" && stage.name != "load") << stage.name;
+    EXPECT_EQ(stage.document.dump(), peg().run.result.stages[k].document.dump()) << stage.name;
+  }
+}
+
 // Every checkpoint reader names its document and what is wrong with it.
 TEST(StageCheckpoint, ReadersSayWhatIsWrong) {
   const PegRun& p = peg();

@@ -45,24 +45,30 @@ TEST(SimStability, BlockRestingFlatOnTheTablePasses) {
   const StabilityReport r = simulate_stability({{&c, Eigen::Isometry3d::Identity(), false}}, 0.0, {}, cancel);
   EXPECT_TRUE(r.stable) << r.reason;
   ASSERT_EQ(r.parts.size(), 1u);
-  EXPECT_LT(r.parts[0].displacement, 2e-4);  // it settles by the contact's compliance, far below 1 mm
-  EXPECT_LT(r.parts[0].rotation, 0.1 * M_PI / 180);
-  // It comes to rest within a tenth of a second and the run stops there.
+  const PartStability& p = r.parts[0];
+  EXPECT_EQ(p.failed, StabilityBound::None);
+  EXPECT_LT(p.settle_distance, 2e-4);  // it settles by the contact's compliance, far below the 3 mm bound
+  EXPECT_LT(p.settle_rotation, 0.1 * M_PI / 180);
+  EXPECT_LT(p.drift_distance, 1e-5);
+  // It comes to rest within a tenth of a second; the window ends 0.25 s later, drift measured.
   EXPECT_TRUE(r.at_rest);
-  EXPECT_LT(r.simulated, 0.2);
+  EXPECT_GT(p.rest_time, 0.0);
+  EXPECT_LT(p.rest_time, 0.2);
+  EXPECT_NEAR(r.simulated, p.rest_time + 0.25, 0.011);
   EXPECT_GT(r.steps, 0u);
-  // Simulated for the whole second instead, it stays where it came to rest.
+  // Watched for the whole second instead, it stays where it came to rest.
   StabilityOptions whole;
-  whole.rest_time = 0;
+  whole.drift_time = 1.0;
   const StabilityReport full = simulate_stability({{&c, Eigen::Isometry3d::Identity(), false}}, 0.0, whole, cancel);
   EXPECT_TRUE(full.stable) << full.reason;
-  EXPECT_FALSE(full.at_rest);
   EXPECT_NEAR(full.simulated, 1.0, 1e-12);
-  EXPECT_NEAR(full.parts[0].displacement, r.parts[0].displacement, 2e-5);
-  EXPECT_LT(full.parts[0].rotation, 0.1 * M_PI / 180);
+  EXPECT_EQ(full.parts[0].settle_distance, p.settle_distance);
+  EXPECT_LT(full.parts[0].drift_distance, 3e-5);
+  EXPECT_LT(full.parts[0].drift_rotation, 0.01 * M_PI / 180);
 }
 
-// Standing on an edge, tilted 40° (its centre of mass 5° past the edge): it topples.
+// Standing on an edge, tilted 40° (its centre of mass 5° past the edge): it topples onto a face, comes to rest there
+// and fails "settle", named.
 TEST(SimStability, BlockOnAnEdgeFallsAndIsNamed) {
   const Part c = cube("tipping");
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
@@ -72,23 +78,17 @@ TEST(SimStability, BlockOnAnEdgeFallsAndIsNamed) {
   const StabilityReport r =
       simulate_stability({{&other, Eigen::Isometry3d::Identity(), false}, {&c, pose, false}}, 0.0, {}, cancel);
   EXPECT_FALSE(r.stable);
-  EXPECT_NE(r.reason.find("part 'tipping'"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("part 'tipping' settles"), std::string::npos) << r.reason;
   EXPECT_EQ(r.reason.find("'other'"), std::string::npos) << r.reason;
-  EXPECT_TRUE(find(r, "tipping").moved);
-  EXPECT_GT(find(r, "tipping").rotation, M_PI / 180);
-  EXPECT_FALSE(find(r, "other").moved);
-  // The run stops once the verdict is decided; carried on, the block falls over onto a face.
-  EXPECT_FALSE(r.at_rest);
-  EXPECT_LT(r.simulated, 0.5);
-  StabilityOptions on;
-  on.stop_when_moved = false;
-  const StabilityReport fallen =
-      simulate_stability({{&other, Eigen::Isometry3d::Identity(), false}, {&c, pose, false}}, 0.0, on, cancel);
-  EXPECT_FALSE(fallen.stable);
-  EXPECT_GT(find(fallen, "tipping").rotation, 30 * M_PI / 180);
+  EXPECT_EQ(find(r, "tipping").failed, StabilityBound::Settle);
+  EXPECT_GT(find(r, "tipping").settle_rotation, 30 * M_PI / 180);
+  EXPECT_EQ(find(r, "other").failed, StabilityBound::None);
+  // The run stops once the verdict is decided, at the tipped block's first rest.
+  EXPECT_NEAR(r.simulated, find(r, "tipping").rest_time, 1e-9);
 }
 
-// A block on a block on the table is stable; take the lower one away and the upper one falls, named.
+// A block on a block on the table is stable; take the lower one away and the upper one drops 3 cm to the table,
+// comes to rest there and fails "settle", named.
 TEST(SimStability, PartWhoseSupportIsRemovedFalls) {
   const Part lower = cube("lower");
   const Part upper = block("upper", Eigen::Vector3d(0, 0, kSide), Eigen::Vector3d::Constant(kSide));
@@ -99,15 +99,67 @@ TEST(SimStability, PartWhoseSupportIsRemovedFalls) {
   EXPECT_TRUE(stacked.stable) << stacked.reason;
   const StabilityReport removed = simulate_stability({{&upper, Eigen::Isometry3d::Identity(), false}}, 0.0, {}, cancel);
   EXPECT_FALSE(removed.stable);
-  EXPECT_NE(removed.reason.find("part 'upper'"), std::string::npos) << removed.reason;
-  EXPECT_GT(find(removed, "upper").displacement, 1e-3);
-  StabilityOptions on;
-  on.stop_when_moved = false;
-  const StabilityReport dropped = simulate_stability({{&upper, Eigen::Isometry3d::Identity(), false}}, 0.0, on, cancel);
-  EXPECT_GT(find(dropped, "upper").displacement, 0.02);  // it drops to the table, 3 cm down
+  EXPECT_NE(removed.reason.find("part 'upper' settles"), std::string::npos) << removed.reason;
+  EXPECT_EQ(find(removed, "upper").failed, StabilityBound::Settle);
+  EXPECT_NEAR(find(removed, "upper").settle_distance, kSide, 1e-3);
 }
 
-// A bar sticking out sideways from a held post stays where it is; the same bar with the post free falls.
+// A wheel on a square shaft with 0.25 mm clearance per side, placed centred as an assembly places it: it sags onto
+// the shaft by the clearance, comes to rest and passes, its settle the geometric sag.
+TEST(SimStability, WheelSaggingInItsShaftClearanceSettles) {
+  const double half = 0.004, gap = 2.5e-4;
+  const Part shaft = block("shaft", Eigen::Vector3d(-0.03, -half, 0.05 - half), Eigen::Vector3d(0.06, 2 * half, 2 * half));
+  Part wheel;
+  wheel.id = "wheel";
+  const Eigen::Vector3d hole(half + gap, half + gap, 0.05);
+  wheel.mesh = rectilinear_solid({{Eigen::Vector3d(0.0, -0.02, 0.03), Eigen::Vector3d(0.01, 0.02, 0.07)}},
+                                 {{Eigen::Vector3d(-0.001, -hole.x(), 0.05 - hole.y()),
+                                   Eigen::Vector3d(0.011, hole.x(), 0.05 + hole.y())}});
+  wheel.stats = compute_stats(wheel.mesh);
+  CancelToken cancel;
+  const StabilityReport r = simulate_stability(
+      {{&shaft, Eigen::Isometry3d::Identity(), true}, {&wheel, Eigen::Isometry3d::Identity(), false}}, 0.0, coarse(),
+      cancel);
+  EXPECT_TRUE(r.stable) << r.reason;
+  const PartStability& w = find(r, "wheel");
+  EXPECT_GE(w.rest_time, 0.0);
+  EXPECT_NEAR(w.settle_distance, gap, 5e-5);
+  EXPECT_LT(w.settle_rotation, 0.5 * M_PI / 180);
+  EXPECT_LT(w.drift_distance, 1e-4);
+  // With a settle bound tighter than the sag the same wheel fails "settle".
+  StabilityOptions tight = coarse();
+  tight.settle_distance = 1e-4;
+  const StabilityReport strict = simulate_stability(
+      {{&shaft, Eigen::Isometry3d::Identity(), true}, {&wheel, Eigen::Isometry3d::Identity(), false}}, 0.0, tight,
+      cancel);
+  EXPECT_EQ(find(strict, "wheel").failed, StabilityBound::Settle) << strict.reason;
+}
+
+// A block on a held incline of 35°, steeper than its friction allows (μ 0.5: 26.6°): it slides off and fails, named.
+// On 15° friction holds it: it rests without creeping (regularised friction would let it creep 2.7 mm/s).
+TEST(SimStability, BlockOnASteepInclineSlidesAndFails) {
+  Eigen::Isometry3d up = Eigen::Isometry3d::Identity();
+  up.translation() = Eigen::Vector3d(0, 0, 0.06);
+  const auto incline = [&](double deg) {
+    return up * Eigen::Isometry3d(Eigen::AngleAxisd(deg * M_PI / 180, Eigen::Vector3d::UnitY()));
+  };
+  const Part ramp = block("ramp", Eigen::Vector3d(-0.03, -0.03, -0.01), Eigen::Vector3d(0.06, 0.06, 0.01));
+  const Part slider = block("slider", Eigen::Vector3d(-0.01, -0.01, 0.0), Eigen::Vector3d::Constant(0.02));
+  CancelToken cancel;
+  const StabilityReport gentle =
+      simulate_stability({{&ramp, incline(15), true}, {&slider, incline(15), false}}, 0.0, coarse(), cancel);
+  EXPECT_TRUE(gentle.stable) << gentle.reason;
+  EXPECT_LT(find(gentle, "slider").drift_distance, 2e-5);
+  const StabilityReport r =
+      simulate_stability({{&ramp, incline(35), true}, {&slider, incline(35), false}}, 0.0, coarse(), cancel);
+  EXPECT_FALSE(r.stable);
+  EXPECT_NE(r.reason.find("part 'slider'"), std::string::npos) << r.reason;
+  const StabilityBound failed = find(r, "slider").failed;
+  EXPECT_TRUE(failed == StabilityBound::Settle || failed == StabilityBound::Drift || failed == StabilityBound::Rest)
+      << to_string(failed);
+  std::printf("steep incline: %s\n", r.reason.c_str());
+}
+
 // Simbody's own elastic-foundation contact (the slow, mesh-exact model) gives the same verdicts on the table.
 TEST(SimStability, SimbodyMeshContactAgreesOnTheTable) {
   StabilityOptions mesh;
@@ -133,7 +185,7 @@ TEST(SimStability, StartingOverlapIsNotPushedApart) {
       cancel);
   EXPECT_TRUE(r.stable) << r.reason;
   EXPECT_TRUE(r.at_rest);
-  EXPECT_LT(find(r, "upper").displacement, 1e-4);
+  EXPECT_LT(find(r, "upper").settle_distance, 1e-4);
 }
 
 TEST(SimStability, HeldPartsAreFixed) {
@@ -141,7 +193,7 @@ TEST(SimStability, HeldPartsAreFixed) {
   CancelToken cancel;
   const StabilityReport held = simulate_stability({{&post, Eigen::Isometry3d::Identity(), true}}, 0.0, {}, cancel);
   EXPECT_TRUE(held.stable);
-  EXPECT_EQ(held.parts[0].displacement, 0.0);
+  EXPECT_EQ(held.parts[0].settle_distance, 0.0);
   const StabilityReport loose = simulate_stability({{&post, Eigen::Isometry3d::Identity(), false}}, 0.0, {}, cancel);
   EXPECT_FALSE(loose.stable);
 }
@@ -223,8 +275,17 @@ Verification sample_verification() {
   v.tasks.push_back(t);
   StabilityReport s;
   s.stable = false;
-  s.reason = "part 'b' moves 30 mm and turns 0 deg (limits 1 mm, 1 deg)";
-  s.parts = {{"a", true, 0.0, 0.0, false}, {"b", false, 0.03, 1e-7, true}};
+  s.reason = "part 'b' settles 30 mm and 0 deg from its planned pose at 0.2 s (bounds 3 mm, 5 deg)";
+  PartStability held, fell;
+  held.id = "a";
+  held.fixed = true;
+  fell.id = "b";
+  fell.settle_distance = 0.03;
+  fell.settle_rotation = 1e-7;
+  fell.rest_time = 0.2;
+  fell.speed = 1e-5;
+  fell.failed = StabilityBound::Settle;
+  s.parts = {held, fell};
   s.simulated = 1.0;
   s.steps = 1234;
   v.steps.push_back(s);
@@ -235,7 +296,7 @@ Verification sample_verification() {
 TEST(SimVerification, DocumentRoundTripsExactly) {
   const Verification v = sample_verification();
   const nlohmann::json doc = verification_json(v);
-  EXPECT_EQ(doc.at("format"), "tandem.verification/1");
+  EXPECT_EQ(doc.at("format"), "tandem.verification/2");
   EXPECT_EQ(doc.at("verdict"), "fail");
   EXPECT_TRUE(doc.at("tasks")[1].at("min_clearance_m").is_null());
   EXPECT_TRUE(doc.at("tasks")[1].at("velocity_joint").is_null());
@@ -259,14 +320,17 @@ TEST(SimVerification, MalformedDocumentsAreRefusedNamingTheField) {
     return std::string("no error");
   };
   nlohmann::json bad = doc;
-  bad["format"] = "tandem.verification/2";
-  EXPECT_NE(message(bad).find("expected format tandem.verification/1"), std::string::npos) << message(bad);
+  bad["format"] = "tandem.verification/1";  // before the rest/settle/drift bounds: refused, not misread
+  EXPECT_NE(message(bad).find("expected format tandem.verification/2"), std::string::npos) << message(bad);
   bad = doc;
   bad["tasks"][1].erase("max_torque_ratio");
   EXPECT_NE(message(bad).find("tasks[1]: field 'max_torque_ratio' missing"), std::string::npos) << message(bad);
   bad = doc;
   bad["steps"][0]["parts"][0]["fixed"] = "yes";
   EXPECT_NE(message(bad).find("steps[0].parts[0].fixed"), std::string::npos) << message(bad);
+  bad = doc;
+  bad["steps"][0]["parts"][1]["failed"] = "fell";
+  EXPECT_NE(message(bad).find("steps[0].parts[1].failed: expected"), std::string::npos) << message(bad);
   bad = doc;
   bad["verdict"] = "pass";
   EXPECT_NE(message(bad).find("contradicts"), std::string::npos) << message(bad);

@@ -52,7 +52,7 @@ TEST(VerifyStage, PlannedPegTrajectoriesPassAndTheDocumentRoundTrips) {
   const auto& sequence = *r.get<planner::SequenceResult>("sequence");
   EXPECT_EQ(v.verification.steps.size(), sequence.steps.size());
   const nlohmann::json doc = r.stage("verify")->document;
-  EXPECT_EQ(doc["format"], "tandem.verification/1");
+  EXPECT_EQ(doc["format"], "tandem.verification/2");
   EXPECT_EQ(doc["verdict"], "pass");
   EXPECT_EQ(sim::verify_json(sim::verify_from_json(doc)), doc);
   EXPECT_THAT(r.stage("verify")->summary.text, HasSubstr("verify: pass"));

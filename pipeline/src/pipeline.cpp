@@ -214,11 +214,21 @@ void run_stages(PlanResult& r, std::shared_ptr<const planner::Assembly> assembly
   r.context->set_work_dir(options.work_dir);
   for (const Stage* stage : plan) {
     const std::string& name = stage->name();
+    std::any resumed;
     if (auto it = options.resume.find(name); it != options.resume.end()) {
-      r.stages.push_back(
-          record(*stage, *r.context, stage->from_json(it->second.document, *r.context), it->second.seconds, true));
+      try {
+        resumed = stage->from_json(it->second.document, *r.context);
+      } catch (const planner::FormatError& e) {
+        // A checkpoint of another document format (written before an upgrade) is run again, not misread; any other
+        // fault in a checkpoint (another assembly's parts) fails the job by name.
+        progress.progress(name, 0.0, std::string("its checkpoint is not readable (") + e.what() + "): running again");
+      }
+    }
+    if (resumed.has_value()) {
+      const auto& checkpoint = options.resume.at(name);
+      r.stages.push_back(record(*stage, *r.context, std::move(resumed), checkpoint.seconds, true));
       // The checkpointed document is the artifact, byte for byte, whatever to_json would now write.
-      r.stages.back().document = it->second.document;
+      r.stages.back().document = checkpoint.document;
       progress.progress(name, 1.0, "resumed from its checkpoint");
     } else {
       r.stages.push_back(run_stage(name, *r.context, cancel, progress));

@@ -4,6 +4,7 @@
 
 #include "tandem/fixture/fixture.h"
 #include "tandem/pipeline/insertion.h"
+#include "tandem/planner/error.h"
 #include "tandem/planner/grasps.h"
 #include "tandem/planner/motion.h"
 #include "tandem/planner/precedence.h"
@@ -40,6 +41,31 @@ Summary summary_of(json s, std::initializer_list<const char*> report = {}) {
     if (!s.at(key).is_null()) out.report[key] = s.at(key);
   out.fields = std::move(s);
   return out;
+}
+
+// The verify stage's stability bounds a request may set (stage_options.verify), in millimetres and degrees.
+struct VerifyBound {
+  const char* key;
+  double sim::StabilityOptions::*field;
+  double to_si;
+};
+const VerifyBound kVerifyBounds[] = {{"settle_mm", &sim::StabilityOptions::settle_distance, 1e-3},
+                                     {"settle_deg", &sim::StabilityOptions::settle_rotation, M_PI / 180},
+                                     {"drift_mm", &sim::StabilityOptions::drift_distance, 1e-3},
+                                     {"drift_deg", &sim::StabilityOptions::drift_rotation, M_PI / 180}};
+
+sim::VerifyOptions requested_verify(const Context& c) {
+  sim::VerifyOptions o = c.options<sim::VerifyOptions>();
+  const json requested = c.request_options("verify");
+  for (const VerifyBound& b : kVerifyBounds) {
+    if (!requested.contains(b.key)) continue;
+    const json& v = requested.at(b.key);
+    if (!v.is_number() || v.get<double>() <= 0)
+      throw planner::InputError(std::string("stage_options.verify.") + b.key + ": expected a number > 0, got " +
+                                v.dump());
+    o.stability.*b.field = v.get<double>() * b.to_si;
+  }
+  return o;
 }
 
 /// Rows of doubles from Eigen vectors (one per sample).
@@ -186,16 +212,18 @@ void register_builtin_stages(Registry& registry) {
       "verify", {"sequence", "motion"},
       {[](const Context& c, const CancelToken& stop, ProgressSink& p) {
          return sim::verify_plan(c.assembly(), c.get<SequenceResult>("sequence"), c.get<MotionResult>("motion"),
-                                 c.workcell(), c.options<sim::VerifyOptions>(), c.executor(), stop, p);
+                                 c.workcell(), requested_verify(c), c.executor(), stop, p);
        },
        [](const VerifyResult& r) {
          return outcome_of(r, {{"failing", r.verification.failures()}});
        },
        sim::verify_json, [](const json& d, const Context&) { return sim::verify_from_json(d); }, nullptr,
-       [](const json& d) { return summary_of(sim::verify_summary(d), {"verdict"}); }, "verification.json",
+       [](const json& d) { return summary_of(sim::verify_summary(d), {"verdict", "largest_settle"}); },
+       "verification.json",
        [](const VerifyResult& r, const Context& c) {
          return verified_trajectories(r, c.get<MotionResult>("motion"));
-       }}));
+       },
+       {kVerifyBounds[0].key, kVerifyBounds[1].key, kVerifyBounds[2].key, kVerifyBounds[3].key}}));
 }
 
 }  // namespace tandem::pipeline

@@ -65,7 +65,7 @@ void check_format(const json& doc, const std::string& format, const std::string&
   const std::string got = !doc.is_object()          ? doc.dump().substr(0, 80)
                           : !doc.contains("format") ? std::string("no format field")
                                                     : doc["format"].dump();
-  throw InputError(what + ": expected format " + format + ", got " + got);
+  throw FormatError(what + ": expected format " + format + ", got " + got);
 }
 
 std::string known_part(const Assembly& assembly, const json& j, const std::string& what, const std::string& where) {

@@ -145,28 +145,33 @@ struct SimPart {
 };
 
 // Penalty contact of every free part's surface points against the table plane and the other parts' distance fields:
-// pressure k·depth + k·τ·(depth rate), regularised Coulomb friction; equal and opposite on a free partner.
+// pressure k·depth + k·τ·(depth rate), equal and opposite on a free partner; friction from a tangential spring per
+// touching point, anchored where the point first touched and dragged along only beyond the Coulomb limit μ·fn. A
+// part held by friction therefore stays put: regularised (velocity-proportional) friction lets every tangentially
+// loaded contact creep, so a wheel tilted in its shaft clearance kept turning (measured on car and beam).
 class FieldContact : public SimTK::Force::Custom::Implementation {
  public:
   FieldContact(const std::vector<SimPart>& parts, double table_z, const StabilityOptions& o)
-      : parts_(parts), table_z_(table_z), o_(o), pairs_(parts.size()) {
+      : parts_(parts), table_z_(table_z), o_(o), pairs_(parts.size()), table_anchors_(parts.size()) {
     // Each free part's points that start within the contact margin of a partner's surface: only they can touch it
     // before the part has moved farther than a failing part moves (the run stops then).
     Eigen::Vector3d grad;
     for (std::size_t a = 0; a < parts_.size(); ++a) {
       if (parts_[a].fixed) continue;
+      table_anchors_[a].resize(parts_[a].points.size());
       for (std::size_t b = 0; b < parts_.size(); ++b) {
         if (b == a || !parts_[a].world_box.overlaps(parts_[b].world_box, o_.contact_margin)) continue;
         // A held part's body is Ground: its mesh frame is body_from_mesh itself.
         const Eigen::Isometry3d b_body = parts_[b].fixed ? Eigen::Isometry3d::Identity() : parts_[b].start;
         const Eigen::Isometry3d to_field = (b_body * parts_[b].body_from_mesh).inverse() * parts_[a].start;
-        Pair pair{b, {}, {}};
+        Pair pair{b, {}, {}, {}};
         for (std::size_t i = 0; i < parts_[a].points.size(); ++i) {
           const double d = parts_[b].field->sample(to_field * parts_[a].points[i], grad);
           if (d >= o_.contact_margin) continue;
           pair.points.push_back(static_cast<int>(i));
           pair.overlap.push_back(std::max(0.0, -d));
         }
+        pair.anchors.resize(pair.points.size());
         if (!pair.points.empty()) pairs_[a].push_back(std::move(pair));
       }
     }
@@ -174,63 +179,140 @@ class FieldContact : public SimTK::Force::Custom::Implementation {
 
   void calcForce(const SimTK::State& state, SimTK::Vector_<SimTK::SpatialVec>& forces, SimTK::Vector_<SimTK::Vec3>&,
                  SimTK::Vector&) const override {
-    std::vector<Eigen::Isometry3d> pose(parts_.size());
-    std::vector<Eigen::Vector3d> w(parts_.size()), v(parts_.size());
+    const Motion m = motion(state);
+    visit(*this, m, [&](const Touch* t, const Anchor& anchor) {
+      if (!t) return;
+      const Eigen::Vector3d f = force(*t, anchor, m.pose);
+      apply(t->a, t->p, f, m.pose, forces);
+      if (t->b != SIZE_MAX && !parts_[t->b].fixed) apply(t->b, t->p, -f, m.pose, forces);
+    });
+  }
+  SimTK::Real calcPotentialEnergy(const SimTK::State&) const override { return 0; }
+
+  /// After an integrator step: a point that has just touched is anchored where it is, one whose spring is beyond the
+  /// Coulomb limit is dragged to it, one that no longer presses lets go. Neither changes the force much, so the
+  /// integrator sees a continuous force.
+  void update_anchors(const SimTK::State& state) {
+    const Motion m = motion(state);
+    visit(*this, m, [&](const Touch* touch, Anchor& anchor) {
+      if (!touch || normal_force(*touch) <= 0) {
+        anchor.set = false;
+        return;
+      }
+      const Touch& t = *touch;
+      const double fn = normal_force(t);
+      const Eigen::Isometry3d& frame = t.b == SIZE_MAX ? kWorld : m.pose[t.b];
+      if (!anchor.set) {
+        anchor.at = frame.inverse() * t.p;
+        anchor.set = true;
+        return;
+      }
+      const Eigen::Vector3d stretch = tangential(t.p - frame * anchor.at, t.n);
+      const double limit = o_.static_friction * fn / (o_.friction_stiffness * stiffness(t));
+      if (stretch.norm() > limit) anchor.at = frame.inverse() * (t.p - stretch * (limit / stretch.norm()));
+    });
+  }
+
+ private:
+  struct Anchor {
+    Eigen::Vector3d at = Eigen::Vector3d::Zero();  // in the partner's body frame (world: the table, a held part)
+    bool set = false;
+  };
+  struct Pair {
+    std::size_t b;                // the partner part
+    std::vector<int> points;      // indices into the free part's points
+    std::vector<double> overlap;  // how deep each point starts inside the partner, m
+    std::vector<Anchor> anchors;  // per point
+  };
+  // One touching point: free part a against partner b (SIZE_MAX: the table), world point, relative velocity, normal
+  // (out of the partner), depth, the area it stands for and its share of the stiffness.
+  struct Touch {
+    std::size_t a, b;
+    Eigen::Vector3d p, vrel, n;
+    double depth, area, share;
+  };
+  struct Motion {
+    std::vector<Eigen::Isometry3d> pose;
+    std::vector<Eigen::Vector3d> w, v;
+  };
+  inline static const Eigen::Isometry3d kWorld = Eigen::Isometry3d::Identity();
+
+  Motion motion(const SimTK::State& state) const {
+    Motion m{std::vector<Eigen::Isometry3d>(parts_.size()), std::vector<Eigen::Vector3d>(parts_.size()),
+             std::vector<Eigen::Vector3d>(parts_.size())};
     for (std::size_t i = 0; i < parts_.size(); ++i) {
-      pose[i] = detail::from_simtk(parts_[i].body.getBodyTransform(state));
+      m.pose[i] = detail::from_simtk(parts_[i].body.getBodyTransform(state));
       const SimTK::SpatialVec& V = parts_[i].body.getBodyVelocity(state);
-      w[i] = Eigen::Vector3d(V[0][0], V[0][1], V[0][2]);
-      v[i] = Eigen::Vector3d(V[1][0], V[1][1], V[1][2]);
+      m.w[i] = Eigen::Vector3d(V[0][0], V[0][1], V[0][2]);
+      m.v[i] = Eigen::Vector3d(V[1][0], V[1][1], V[1][2]);
     }
+    return m;
+  }
+
+  // Calls f(touch, anchor) for every point that may touch, in a fixed order (the table first); touch is null where
+  // the point is not in contact. Self is FieldContact or const FieldContact (then the anchors are const).
+  template <class Self, class F>
+  static void visit(Self& self, const Motion& m, F&& f) {
     Eigen::Vector3d grad;
-    for (std::size_t a = 0; a < parts_.size(); ++a) {
-      const SimPart& pa = parts_[a];
+    for (std::size_t a = 0; a < self.parts_.size(); ++a) {
+      const SimPart& pa = self.parts_[a];
       if (pa.fixed) continue;
       for (std::size_t i = 0; i < pa.points.size(); ++i) {
-        const Eigen::Vector3d p = pose[a] * pa.points[i];
-        if (p.z() >= table_z_) continue;
-        const Eigen::Vector3d va = v[a] + w[a].cross(p - pose[a].translation());
-        push(a, SIZE_MAX, p, va, Eigen::Vector3d::UnitZ(), table_z_ - p.z(), pa.areas[i], 1.0, pose, forces);
+        const Eigen::Vector3d p = m.pose[a] * pa.points[i];
+        if (p.z() >= self.table_z_) {
+          f(nullptr, self.table_anchors_[a][i]);
+          continue;
+        }
+        const Eigen::Vector3d va = m.v[a] + m.w[a].cross(p - m.pose[a].translation());
+        const Touch t{a, SIZE_MAX, p, va, Eigen::Vector3d::UnitZ(), self.table_z_ - p.z(), pa.areas[i], 1.0};
+        f(&t, self.table_anchors_[a][i]);
       }
-      for (const Pair& pair : pairs_[a]) {
-        const SimPart& pb = parts_[pair.b];
-        const Eigen::Isometry3d field_pose = pose[pair.b] * pb.body_from_mesh;
-        const Eigen::Isometry3d to_field = field_pose.inverse() * pose[a];
+      for (auto& pair : self.pairs_[a]) {
+        const SimPart& pb = self.parts_[pair.b];
+        const Eigen::Isometry3d field_pose = m.pose[pair.b] * pb.body_from_mesh;
+        const Eigen::Isometry3d to_field = field_pose.inverse() * m.pose[a];
         const planner::Aabb& box = pb.field->box();
         for (std::size_t n = 0; n < pair.points.size(); ++n) {
           const int i = pair.points[n];
           const Eigen::Vector3d q = to_field * pa.points[static_cast<std::size_t>(i)];
-          if (((q.array() < box.min.array()) || (q.array() > box.max.array())).any()) continue;
+          const bool in_box = ((q.array() >= box.min.array()) && (q.array() <= box.max.array())).all();
           // A point that starts inside the partner (tessellated curved faces overlap where the true surfaces touch)
           // presses only beyond its starting depth.
-          const double d = pb.field->sample(q, grad) + pair.overlap[n];
-          if (d >= 0 || grad.squaredNorm() == 0) continue;
-          const Eigen::Vector3d p = pose[a] * pa.points[static_cast<std::size_t>(i)];
-          const Eigen::Vector3d va = v[a] + w[a].cross(p - pose[a].translation());
-          const Eigen::Vector3d vb = v[pair.b] + w[pair.b].cross(p - pose[pair.b].translation());
+          const double d = in_box ? pb.field->sample(q, grad) + pair.overlap[n] : 1.0;
+          if (d >= 0 || grad.squaredNorm() == 0) {
+            f(nullptr, pair.anchors[n]);
+            continue;
+          }
+          const Eigen::Vector3d p = m.pose[a] * pa.points[static_cast<std::size_t>(i)];
+          const Eigen::Vector3d va = m.v[a] + m.w[a].cross(p - m.pose[a].translation());
+          const Eigen::Vector3d vb = m.v[pair.b] + m.w[pair.b].cross(p - m.pose[pair.b].translation());
           // Between two free parts both sample each other: each side carries half the stiffness.
-          push(a, pair.b, p, va - vb, field_pose.linear() * grad.normalized(), -d,
-               pa.areas[static_cast<std::size_t>(i)], pb.fixed ? 1.0 : 0.5, pose, forces);
+          const Touch t{a, pair.b, p, va - vb, field_pose.linear() * grad.normalized(), -d,
+                        pa.areas[static_cast<std::size_t>(i)], pb.fixed ? 1.0 : 0.5};
+          f(&t, pair.anchors[n]);
         }
       }
     }
   }
-  SimTK::Real calcPotentialEnergy(const SimTK::State&) const override { return 0; }
 
- private:
-  void push(std::size_t a, std::size_t b, const Eigen::Vector3d& p, const Eigen::Vector3d& vrel,
-            const Eigen::Vector3d& n, double depth, double area, double share,
-            const std::vector<Eigen::Isometry3d>& pose, SimTK::Vector_<SimTK::SpatialVec>& forces) const {
-    const double vn = vrel.dot(n);  // > 0: separating
-    const double k = o_.field_stiffness * area * share;
-    const double fn = k * (depth - o_.damping_time * vn);
-    if (fn <= 0) return;
-    const Eigen::Vector3d vt = vrel - vn * n;
-    const double slip = vt.norm();
-    Eigen::Vector3d f = fn * n;
-    if (slip > 0) f -= o_.static_friction * fn * std::min(1.0, slip / o_.transition_velocity) / slip * vt;
-    apply(a, p, f, pose, forces);
-    if (b != SIZE_MAX && !parts_[b].fixed) apply(b, p, -f, pose, forces);
+  static Eigen::Vector3d tangential(const Eigen::Vector3d& x, const Eigen::Vector3d& n) { return x - x.dot(n) * n; }
+  double stiffness(const Touch& t) const { return o_.field_stiffness * t.area * t.share; }
+  double normal_force(const Touch& t) const { return stiffness(t) * (t.depth - o_.damping_time * t.vrel.dot(t.n)); }
+
+  // The force on part a at the point: normal pressure, and the anchor's spring (with the same damping time) within
+  // the Coulomb limit.
+  Eigen::Vector3d force(const Touch& t, const Anchor& anchor, const std::vector<Eigen::Isometry3d>& pose) const {
+    const double fn = normal_force(t);
+    if (fn <= 0) return Eigen::Vector3d::Zero();
+    const double k = o_.friction_stiffness * stiffness(t);
+    Eigen::Vector3d ft = -k * o_.damping_time * tangential(t.vrel, t.n);
+    if (anchor.set) {
+      const Eigen::Isometry3d& frame = t.b == SIZE_MAX ? kWorld : pose[t.b];
+      ft -= k * tangential(t.p - frame * anchor.at, t.n);
+    }
+    const double limit = o_.static_friction * fn;
+    if (ft.norm() > limit) ft *= limit / ft.norm();
+    return fn * t.n + ft;
   }
   void apply(std::size_t i, const Eigen::Vector3d& p, const Eigen::Vector3d& f,
              const std::vector<Eigen::Isometry3d>& pose, SimTK::Vector_<SimTK::SpatialVec>& forces) const {
@@ -242,12 +324,8 @@ class FieldContact : public SimTK::Force::Custom::Implementation {
   const std::vector<SimPart>& parts_;
   double table_z_;
   StabilityOptions o_;
-  struct Pair {
-    std::size_t b;                // the partner part
-    std::vector<int> points;      // indices into the free part's points
-    std::vector<double> overlap;  // how deep each point starts inside the partner, m
-  };
-  std::vector<std::vector<Pair>> pairs_;  // per free part
+  std::vector<std::vector<Pair>> pairs_;             // per free part
+  std::vector<std::vector<Anchor>> table_anchors_;  // per free part, per point
 };
 
 }  // namespace
@@ -308,65 +386,125 @@ StabilityReport simulate_stability(const std::vector<PlacedPart>& parts, double 
     }
     sim.push_back(std::move(s));
   }
-  if (!mesh_model) SimTK::Force::Custom(forces, new FieldContact(sim, table_z, options));
+  FieldContact* field_contact = nullptr;  // owned by the force subsystem
+  if (!mesh_model) {
+    field_contact = new FieldContact(sim, table_z, options);
+    SimTK::Force::Custom(forces, field_contact);
+  }
 
   StabilityReport report;
-  for (const PlacedPart& p : parts) report.parts.push_back({p.part->id, p.fixed, 0.0, 0.0, false});
+  for (const PlacedPart& p : parts) {
+    PartStability ps;
+    ps.id = p.part->id;
+    ps.fixed = p.fixed;
+    report.parts.push_back(ps);
+  }
   if (std::any_of(sim.begin(), sim.end(), [](const SimPart& s) { return !s.fixed; })) {
     system.realizeTopology();
     SimTK::State state = system.getDefaultState();
-    SimTK::RungeKuttaMersonIntegrator integrator(system);
+    SimTK::CPodesIntegrator integrator(system, SimTK::CPodes::BDF, SimTK::CPodes::Newton);
     integrator.setAccuracy(options.accuracy);
+    integrator.setReturnEveryInternalStep(true);
     integrator.initialize(state);
     const auto samples = static_cast<std::size_t>(std::ceil(options.duration / options.sample_interval - 1e-9));
     const auto window = static_cast<std::size_t>(std::ceil(options.rest_time / options.sample_interval - 1e-9));
-    // Poses of the free parts at the last samples, to tell a part at rest from one still moving.
+    const double span = static_cast<double>(window) * options.sample_interval;
+    // Per free part: its poses at the last samples (to tell a part at rest from one still moving), and its pose at
+    // first rest.
     std::vector<std::vector<Eigen::Isometry3d>> history(sim.size());
+    std::vector<Eigen::Isometry3d> rest_pose(sim.size(), Eigen::Isometry3d::Identity());
     for (std::size_t i = 1; i <= samples; ++i) {
       cancel.throw_if_cancelled();
       const double t = std::min(options.duration, static_cast<double>(i) * options.sample_interval);
-      while (integrator.getTime() < t) integrator.stepTo(t);
+      while (integrator.getTime() < t) {
+        integrator.stepTo(t);  // one internal step at a time: the friction anchors move between steps
+        if (field_contact) field_contact->update_anchors(integrator.getState());
+      }
       const SimTK::State& s = integrator.getState();
-      bool moved = false, resting = options.rest_time > 0 && i > window;
+      bool decided = false, all_rested = true;
+      double last_rest = 0.0;
       for (const SimPart& f : sim) {
         if (f.fixed) continue;
         const Eigen::Isometry3d now = from_simtk(f.body.getBodyTransform(s));
+        const SimTK::SpatialVec& V = f.body.getBodyVelocity(s);
         PartStability& m = report.parts[f.index];
-        m.displacement = std::max(m.displacement, (now.translation() - f.start.translation()).norm());
-        m.rotation = std::max(m.rotation, planner::rotation_angle_between(now.linear(), f.start.linear()));
-        moved = moved || m.displacement > options.max_displacement || m.rotation > options.max_rotation;
+        m.speed = V[1].norm();
+        m.angular_speed = V[0].norm();
         auto& h = history[f.index];
         h.push_back(now);
         if (h.size() > window + 1) h.erase(h.begin());
-        if (!resting) continue;
-        // At rest: slower than the rest speeds now and on average over the window.
-        const SimTK::SpatialVec& V = f.body.getBodyVelocity(s);
-        const double span = static_cast<double>(window) * options.sample_interval;
-        resting = V[1].norm() < options.rest_speed && V[0].norm() < options.rest_angular_speed &&
-                  (now.translation() - h.front().translation()).norm() < options.rest_speed * span &&
-                  planner::rotation_angle_between(now.linear(), h.front().linear()) < options.rest_angular_speed * span;
+        if (m.rest_time < 0) {
+          // At rest: every pose of the last rest_time within what the rest speeds allow of the one now. Not the
+          // speeds at the sample: a part chattering in place on stiff contact has them above the rest speeds while it
+          // goes nowhere (beam); and not only the window's ends, which a wobble of that period matches (car).
+          const bool resting =
+              i > window && std::all_of(h.begin(), h.end(), [&](const Eigen::Isometry3d& x) {
+                return (now.translation() - x.translation()).norm() < options.rest_speed * span &&
+                       planner::rotation_angle_between(now.linear(), x.linear()) < options.rest_angular_speed * span;
+              });
+          m.settle_distance = (now.translation() - f.start.translation()).norm();
+          m.settle_rotation = planner::rotation_angle_between(now.linear(), f.start.linear());
+          if (resting) {
+            m.rest_time = t;
+            rest_pose[f.index] = now;
+            decided = decided || m.settle_distance > options.settle_distance ||
+                      m.settle_rotation > options.settle_rotation;
+          }
+        } else {
+          const Eigen::Isometry3d& r = rest_pose[f.index];
+          m.drift_distance = std::max(m.drift_distance, (now.translation() - r.translation()).norm());
+          m.drift_rotation = std::max(m.drift_rotation, planner::rotation_angle_between(now.linear(), r.linear()));
+          decided = decided || m.drift_distance > options.drift_distance || m.drift_rotation > options.drift_rotation;
+        }
+        all_rested = all_rested && m.rest_time >= 0;
+        last_rest = std::max(last_rest, m.rest_time);
       }
-      if ((moved && options.stop_when_moved) || resting) {
-        report.at_rest = resting && !moved;
-        break;
-      }
+      if ((decided && options.stop_when_decided) || (all_rested && t >= last_rest + options.drift_time - 1e-9)) break;
     }
     report.simulated = integrator.getTime();
     report.steps = static_cast<std::size_t>(integrator.getNumStepsTaken());
   }
-  // A run that stopped at rest bounds the motion it did not simulate by the rest speeds.
-  const double unsimulated = report.at_rest ? std::max(0.0, options.duration - report.simulated) : 0.0;
+  report.at_rest = true;
   for (PartStability& m : report.parts) {
-    m.moved = !m.fixed && (m.displacement + options.rest_speed * unsimulated > options.max_displacement ||
-                           m.rotation + options.rest_angular_speed * unsimulated > options.max_rotation);
-    if (!m.moved) continue;
-    report.reason += (report.reason.empty() ? "" : "; ") +
-                     planner::format("part '%s' moves %.3g mm and turns %.3g deg (limits %.3g mm, %.3g deg)",
-                                     m.id.c_str(), m.displacement * 1e3, m.rotation * 180 / M_PI,
-                                     options.max_displacement * 1e3, options.max_rotation * 180 / M_PI);
+    if (m.fixed) continue;
+    report.at_rest = report.at_rest && m.rest_time >= 0;
+    std::string why;
+    if (m.rest_time < 0) {
+      m.failed = StabilityBound::Rest;
+      why = planner::format("not at rest after %.3g s: moving %.3g mm/s and %.3g deg/s (rest below %.3g mm/s, %.3g deg/s)",
+                            report.simulated, m.speed * 1e3, m.angular_speed * 180 / M_PI, options.rest_speed * 1e3,
+                            options.rest_angular_speed * 180 / M_PI);
+    } else if (m.settle_distance > options.settle_distance || m.settle_rotation > options.settle_rotation) {
+      m.failed = StabilityBound::Settle;
+      why = planner::format("settles %.3g mm and %.3g deg from its planned pose at %.3g s (bounds %.3g mm, %.3g deg)",
+                            m.settle_distance * 1e3, m.settle_rotation * 180 / M_PI, m.rest_time,
+                            options.settle_distance * 1e3, options.settle_rotation * 180 / M_PI);
+    } else if (m.drift_distance > options.drift_distance || m.drift_rotation > options.drift_rotation) {
+      m.failed = StabilityBound::Drift;
+      why = planner::format("drifts %.3g mm and %.3g deg after coming to rest at %.3g s (bounds %.3g mm, %.3g deg)",
+                            m.drift_distance * 1e3, m.drift_rotation * 180 / M_PI, m.rest_time,
+                            options.drift_distance * 1e3, options.drift_rotation * 180 / M_PI);
+    }
+    if (!why.empty()) report.reason += (report.reason.empty() ? "" : "; ") + ("part '" + m.id + "' " + why);
   }
   report.stable = report.reason.empty();
   return report;
+}
+
+const char* to_string(StabilityBound bound) {
+  switch (bound) {
+    case StabilityBound::Rest: return "rest";
+    case StabilityBound::Settle: return "settle";
+    case StabilityBound::Drift: return "drift";
+    case StabilityBound::None: break;
+  }
+  return "";
+}
+
+StabilityBound parse_stability_bound(const std::string& name, const std::string& where) {
+  for (StabilityBound b : {StabilityBound::None, StabilityBound::Rest, StabilityBound::Settle, StabilityBound::Drift})
+    if (name == to_string(b)) return b;
+  throw InputError(where + ": expected \"\", \"rest\", \"settle\" or \"drift\", got '" + name + "'");
 }
 
 std::vector<std::vector<PlacedPart>> sequence_subassemblies(const planner::Assembly& assembly,

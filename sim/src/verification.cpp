@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "tandem/planner/error.h"
+#include "tandem/planner/json.h"
 
 namespace tandem::sim {
 namespace {
@@ -10,7 +11,7 @@ namespace {
 using nlohmann::json;
 using planner::InputError;
 
-constexpr const char* kFormat = "tandem.verification/1";
+constexpr const char* kFormat = "tandem.verification/2";
 
 // The numeric margins of a task by name, shared by the writer and the reader.
 constexpr std::pair<const char*, double TaskReport::*> kTaskNumbers[] = {
@@ -37,14 +38,21 @@ json task_json(const TaskReport& t) {
   return j;
 }
 
+// The numbers of a part's stability by name, shared by the writer and the reader.
+constexpr std::pair<const char*, double PartStability::*> kPartNumbers[] = {
+    {"settle_m", &PartStability::settle_distance},   {"settle_rad", &PartStability::settle_rotation},
+    {"drift_m", &PartStability::drift_distance},     {"drift_rad", &PartStability::drift_rotation},
+    {"speed_m_per_s", &PartStability::speed},        {"angular_speed_rad_per_s", &PartStability::angular_speed}};
+
 json step_json(std::size_t index, const StabilityReport& s) {
   json parts = json::array();
-  for (const PartStability& p : s.parts)
-    parts.push_back({{"id", p.id},
-                     {"fixed", p.fixed},
-                     {"displacement_m", p.displacement},
-                     {"rotation_rad", p.rotation},
-                     {"moved", p.moved}});
+  for (const PartStability& p : s.parts) {
+    json j = {{"id", p.id}, {"fixed", p.fixed}};
+    for (const auto& [name, field] : kPartNumbers) j[name] = p.*field;
+    j["rest_time_s"] = p.rest_time < 0 ? json(nullptr) : json(p.rest_time);
+    j["failed"] = p.failed == StabilityBound::None ? json(nullptr) : json(to_string(p.failed));
+    parts.push_back(std::move(j));
+  }
   return {{"index", index},
           {"stable", s.stable},
           {"reason", s.reason},
@@ -99,9 +107,7 @@ nlohmann::json verification_json(const Verification& v) {
 }
 
 Verification verification_from_json(const nlohmann::json& doc) {
-  if (!doc.is_object() || !doc.contains("format") || doc.at("format") != kFormat)
-    throw InputError(std::string("verification.json: expected format ") + kFormat + ", got " +
-                     (doc.is_object() && doc.contains("format") ? doc.at("format").dump() : std::string("nothing")));
+  planner::codec::check_format(doc, kFormat, "verification.json");
   Verification v;
   const json& tasks = array_field(doc, "", "tasks");
   for (std::size_t i = 0; i < tasks.size(); ++i) {
@@ -138,9 +144,17 @@ Verification verification_from_json(const nlohmann::json& doc) {
     const json& parts = array_field(j, where, "parts");
     for (std::size_t k = 0; k < parts.size(); ++k) {
       const std::string pw = where + ".parts[" + std::to_string(k) + "]";
-      s.parts.push_back({field<std::string>(parts[k], pw, "id"), field<bool>(parts[k], pw, "fixed"),
-                         field<double>(parts[k], pw, "displacement_m"), field<double>(parts[k], pw, "rotation_rad"),
-                         field<bool>(parts[k], pw, "moved")});
+      const json& pj = parts[k];
+      PartStability p;
+      p.id = field<std::string>(pj, pw, "id");
+      p.fixed = field<bool>(pj, pw, "fixed");
+      for (const auto& [name, f] : kPartNumbers) p.*f = field<double>(pj, pw, name);
+      p.rest_time = pj.contains("rest_time_s") && pj.at("rest_time_s").is_null() ? -1.0
+                                                                                 : field<double>(pj, pw, "rest_time_s");
+      p.failed = pj.contains("failed") && pj.at("failed").is_null()
+                     ? StabilityBound::None
+                     : parse_stability_bound(field<std::string>(pj, pw, "failed"), "verification.json: " + pw + ".failed");
+      s.parts.push_back(std::move(p));
     }
     v.steps.push_back(std::move(s));
   }

@@ -90,7 +90,18 @@ json verify_summary(const json& doc) {
     velocity = std::max(velocity, t.at("max_velocity_ratio").get<double>());
   }
   std::size_t unstable = 0;
+  // The largest settle of the plan (by angle, then distance, over every free part of every step): what an engineer
+  // checks first, e.g. a wheel sagging in its shaft clearance.
+  json largest = nullptr;
   for (const auto& s : doc.at("steps")) {
+    for (const auto& p : s.at("parts")) {
+      if (p.at("fixed").get<bool>()) continue;
+      const double rad = p.at("settle_rad").get<double>(), m = p.at("settle_m").get<double>();
+      if (largest.is_null() || std::make_pair(rad, m) > std::make_pair(largest.at("settle_rad").get<double>(),
+                                                                        largest.at("settle_m").get<double>()))
+        largest = {{"step", s.at("index").get<std::size_t>() + 1}, {"part", p.at("id")}, {"settle_m", m},
+                   {"settle_rad", rad}};
+    }
     if (s.at("stable").get<bool>()) continue;
     ++unstable;
     failing.push_back("step " + std::to_string(s.at("index").get<std::size_t>() + 1) + ": " +
@@ -102,13 +113,19 @@ json verify_summary(const json& doc) {
       "sub-assemblies (%zu unstable)",
       verdict.c_str(), doc.at("tasks").size(), tracking * 1e3, torque * 100, velocity * 100, doc.at("steps").size(),
       unstable);
+  if (!largest.is_null())
+    text += planner::format("; largest settle: part '%s' at step %zu, %.2f mm and %.2f deg",
+                            largest.at("part").get<std::string>().c_str(), largest.at("step").get<std::size_t>(),
+                            1e3 * largest.at("settle_m").get<double>(),
+                            largest.at("settle_rad").get<double>() * 180 / M_PI);
   for (const auto& f : failing) text += "\n  " + f.get<std::string>();
   return {{"text", text},
           {"verdict", verdict},
           {"tasks", doc.at("tasks").size()},
           {"failing", failing},
           {"steps", doc.at("steps").size()},
-          {"unstable_steps", unstable}};
+          {"unstable_steps", unstable},
+          {"largest_settle", largest}};
 }
 
 }  // namespace tandem::sim

@@ -15,4 +15,11 @@ class InputError : public std::runtime_error {
   static std::string printable(const std::string& text);
 };
 
+/// A document of another format (an older tandem's checkpoint, say): bad input to a reader, and a stage checkpoint
+/// the pipeline runs again instead of misreading it.
+class FormatError : public InputError {
+ public:
+  using InputError::InputError;
+};
+
 }  // namespace tandem::planner

@@ -33,7 +33,7 @@ Eigen::Isometry3d pose_from(const nlohmann::json& j, const std::string& what);
 /// The status word of a document.
 Status status_from(const nlohmann::json& j, const std::string& what);
 
-/// Throws InputError("<what>: expected format <format>, got <...>") unless doc is an object with that format.
+/// Throws FormatError("<what>: expected format <format>, got <...>") unless doc is an object with that format.
 void check_format(const nlohmann::json& doc, const std::string& format, const std::string& what);
 
 /// The part id `j` holds, after checking that the assembly has it: "<what>: <where> names part 'x', which is not

@@ -39,7 +39,7 @@ VerifyResult verify_plan(const planner::Assembly& assembly, const planner::Seque
                          const VerifyOptions& options, planner::Executor& executor, const planner::CancelToken& cancel,
                          planner::ProgressSink& progress);
 
-/// The stage checkpoint: verification.json (tandem.verification/1), from which the result reads back exactly.
+/// The stage checkpoint: verification.json (tandem.verification/2), from which the result reads back exactly.
 nlohmann::json verify_json(const VerifyResult& result);
 VerifyResult verify_from_json(const nlohmann::json& document);
 
