@@ -2,6 +2,7 @@
 // plain libtorch, training is deterministic and a resumed run ends where an uninterrupted one does, and `tandem
 // train` writes a policy folder that `tandem evaluate --policy` runs.
 #include <gtest/gtest.h>
+#include <fstream>
 #include <torch/script.h>
 
 #include <nlohmann/json.hpp>
@@ -320,6 +321,34 @@ TEST(TrainCli, TrainsOnThePlanOfTheGeneratedPegAndEvaluateRunsThePolicy) {
                                                 (tmp / "peg").string() + " --trials 8");
   EXPECT_NE(missing.code, 0);
   EXPECT_NE(missing.output.find("policy.pt"), std::string::npos) << missing.output;
+}
+
+// `tandem train --pause-after`: the run stops at the first episode start past the time (127 epochs: episodes of 127
+// actions, epochs of 32) with its checkpoint, its log and the policy so far as snapshot/, and no policy.pt of its own.
+TEST(TrainCli, PausedRunLeavesItsCheckpointAndASnapshot) {
+  tandem::test::TempDir tmp;
+  ASSERT_EQ(tandem::test::run_tandem("example peg --out " + (tmp / "peg").string()).code, 0);
+  ASSERT_EQ(tandem::test::run_tandem("plan " + (tmp / "peg").string() + " --out " + (tmp / "out").string() +
+                                     " --stages motion")
+                .code,
+            0);
+  const auto paused = tandem::test::run_tandem("train " + (tmp / "out").string() + " --out " +
+                                               (tmp / "policy").string() +
+                                               " --envs 16 --steps 200000 --seed 3 --pause-after 0.001");
+  ASSERT_EQ(paused.code, 0) << paused.output;
+  EXPECT_NE(paused.output.find("paused policy at 65024 of 200192 env-steps"), std::string::npos) << paused.output;
+  EXPECT_FALSE(std::filesystem::exists(tmp / "policy" / "policy.pt"));
+  EXPECT_TRUE(std::filesystem::exists(tmp / "policy" / "checkpoint.pt"));
+  const nlohmann::json info = tandem::test::read_json(tmp / "policy" / "snapshot" / "policy.json");
+  EXPECT_EQ(info.at("provenance").at("paused_at_steps"), 65024);
+  EXPECT_EQ(info.at("provenance").at("budget_steps"), 200000);
+  std::ifstream log(tmp / "policy" / "train.log");
+  std::size_t lines = 0;
+  for (std::string line; std::getline(log, line);) ++lines;
+  EXPECT_EQ(lines, 127u);
+  const auto eval = tandem::test::run_tandem("evaluate " + (tmp / "out").string() + " --policy " +
+                                             (tmp / "policy" / "snapshot").string() + " --trials 8");
+  EXPECT_EQ(eval.code, 0) << eval.output;
 }
 
 // The insertion stage of a plan (DESIGN.md pipeline step 7): open loop and the policy on the same socket noise, and

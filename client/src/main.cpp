@@ -82,7 +82,7 @@ int run_train_command(TrainRequest request, std::size_t workers) {
   });
   if (!log.empty() && log.back().steps < total) {
     std::printf("paused %s at %llu of %llu env-steps after %.0f s at an episode start; wrote %s/checkpoint.pt "
-                "(the same command resumes)\n",
+                "(the same command resumes) and the policy so far in snapshot/\n",
                 request.out.filename().c_str(), static_cast<unsigned long long>(log.back().steps),
                 static_cast<unsigned long long>(total), log.back().seconds, request.out.c_str());
     return 0;

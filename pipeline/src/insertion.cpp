@@ -289,14 +289,22 @@ std::vector<learn::TrainRecord> train_insertion_policy(const TrainRequest& reque
   });
   log.close();
   write_train_log(request.out / "train.log", trainer.log());
-  if (trainer.paused()) return trainer.log();
   nlohmann::json plan_names = nlohmann::json::array();
   for (const auto& s : sources) plan_names.push_back(s.name);
-  trainer.save_policy(request.out, {{"name", request.name.empty() ? request.out.filename().string() : request.name},
-                                    {"command", request.command},
-                                    {"seed", options.seed},
-                                    {"socket", sim::to_string(request.socket)},
-                                    {"plans", plan_names}});
+  nlohmann::json provenance = {{"name", request.name.empty() ? request.out.filename().string() : request.name},
+                               {"command", request.command},
+                               {"seed", options.seed},
+                               {"socket", sim::to_string(request.socket)},
+                               {"plans", plan_names}};
+  if (trainer.paused()) {
+    // The policy as far as it has trained, to evaluate the run's progress; the folder's own policy.pt comes only
+    // with the whole budget.
+    provenance["paused_at_steps"] = trainer.steps();
+    provenance["budget_steps"] = options.steps;
+    trainer.save_policy(request.out / "snapshot", provenance);
+    return trainer.log();
+  }
+  trainer.save_policy(request.out, provenance);
   return trainer.log();
 }
 

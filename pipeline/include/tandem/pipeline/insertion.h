@@ -77,8 +77,9 @@ struct TrainRequest {
 };
 
 /// Trains a policy on the insertion steps of the plans (resuming from the checkpoint in `out` when there is one),
-/// writes the policy folder, and returns the trainer's log. A run paused by train.pause_after_seconds writes only
-/// checkpoint.pt and train.log (its last record's steps are short of the budget). Throws InputError for a plan
+/// writes the policy folder, and returns the trainer's log. A run paused by train.pause_after_seconds writes
+/// checkpoint.pt, train.log and the policy so far as `snapshot/` (policy.pt and policy.json with `paused_at_steps`;
+/// its last record's steps are short of the budget). Throws InputError for a plan
 /// folder without motion; throws Cancelled (the checkpoint stays).
 std::vector<learn::TrainRecord> train_insertion_policy(const TrainRequest& request, planner::Executor& executor,
                                                        const planner::CancelToken& cancel,
