@@ -195,12 +195,12 @@ class FieldContact : public SimTK::Force::Custom::Implementation {
   void update_anchors(const SimTK::State& state) {
     const Motion m = motion(state);
     visit(*this, m, [&](const Touch* touch, Anchor& anchor) {
-      if (!touch || normal_force(*touch) <= 0) {
+      const double fn = touch ? normal_force(*touch) : 0.0;
+      if (fn <= 0) {
         anchor.set = false;
         return;
       }
       const Touch& t = *touch;
-      const double fn = normal_force(t);
       const Eigen::Isometry3d& frame = t.b == SIZE_MAX ? kWorld : m.pose[t.b];
       if (!anchor.set) {
         anchor.at = frame.inverse() * t.p;
@@ -392,6 +392,13 @@ StabilityReport simulate_stability(const std::vector<PlacedPart>& parts, double 
     SimTK::Force::Custom(forces, field_contact);
   }
 
+  // The settle and drift bounds, asked while the run goes (to stop once decided) and for the verdict.
+  const auto settles_too_far = [&](const PartStability& m) {
+    return m.settle_distance > options.settle_distance || m.settle_rotation > options.settle_rotation;
+  };
+  const auto drifts_too_far = [&](const PartStability& m) {
+    return m.drift_distance > options.drift_distance || m.drift_rotation > options.drift_rotation;
+  };
   StabilityReport report;
   for (const PlacedPart& p : parts) {
     PartStability ps;
@@ -447,14 +454,13 @@ StabilityReport simulate_stability(const std::vector<PlacedPart>& parts, double 
           if (resting) {
             m.rest_time = t;
             rest_pose[f.index] = now;
-            decided = decided || m.settle_distance > options.settle_distance ||
-                      m.settle_rotation > options.settle_rotation;
+            decided = decided || settles_too_far(m);
           }
         } else {
           const Eigen::Isometry3d& r = rest_pose[f.index];
           m.drift_distance = std::max(m.drift_distance, (now.translation() - r.translation()).norm());
           m.drift_rotation = std::max(m.drift_rotation, planner::rotation_angle_between(now.linear(), r.linear()));
-          decided = decided || m.drift_distance > options.drift_distance || m.drift_rotation > options.drift_rotation;
+          decided = decided || drifts_too_far(m);
         }
         all_rested = all_rested && m.rest_time >= 0;
         last_rest = std::max(last_rest, m.rest_time);
@@ -474,12 +480,12 @@ StabilityReport simulate_stability(const std::vector<PlacedPart>& parts, double 
       why = planner::format("not at rest after %.3g s: moving %.3g mm/s and %.3g deg/s (rest below %.3g mm/s, %.3g deg/s)",
                             report.simulated, m.speed * 1e3, m.angular_speed * 180 / M_PI, options.rest_speed * 1e3,
                             options.rest_angular_speed * 180 / M_PI);
-    } else if (m.settle_distance > options.settle_distance || m.settle_rotation > options.settle_rotation) {
+    } else if (settles_too_far(m)) {
       m.failed = StabilityBound::Settle;
       why = planner::format("settles %.3g mm and %.3g deg from its planned pose at %.3g s (bounds %.3g mm, %.3g deg)",
                             m.settle_distance * 1e3, m.settle_rotation * 180 / M_PI, m.rest_time,
                             options.settle_distance * 1e3, options.settle_rotation * 180 / M_PI);
-    } else if (m.drift_distance > options.drift_distance || m.drift_rotation > options.drift_rotation) {
+    } else if (drifts_too_far(m)) {
       m.failed = StabilityBound::Drift;
       why = planner::format("drifts %.3g mm and %.3g deg after coming to rest at %.3g s (bounds %.3g mm, %.3g deg)",
                             m.drift_distance * 1e3, m.drift_rotation * 180 / M_PI, m.rest_time,
