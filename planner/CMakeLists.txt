@@ -40,6 +40,7 @@ add_library(tandem_planner
   src/sequence/output.cpp
   src/motion/timing.cpp
   src/motion/scene.cpp
+  src/motion/scene_check.cpp
   src/motion/script.cpp
   src/motion/query.cpp
   src/motion/planner.cpp

@@ -152,7 +152,7 @@ TEST(SimMass, PandaHandIsFrankasDatasheetMass) {
 TEST(SimTracking, HeldPartLoadSitsWhereTheGraspPutsIt) {
   const Workcell& w = panda_workcell();
   const Assembly cube = one_part_assembly("cube", 0.03);
-  HeldPart held{"cube", Eigen::Isometry3d::Identity()};
+  tandem::sim::HeldPart held{"cube", Eigen::Isometry3d::Identity()};
   held.in_gripper.translation() = Eigen::Vector3d(-0.015, -0.015, 0.1124 - 0.015);  // cube centre at the grasp centre
   const auto loads = task_loads(w.move(), held, cube, kPlaDensity);
   ASSERT_EQ(loads.size(), 2u);
@@ -167,7 +167,7 @@ TEST(SimTracking, SmoothTrajectoryWithinLimitsPasses) {
   const Workcell& w = panda_workcell();
   const Assembly cube = one_part_assembly("cube", 0.03);
   ArmTask task = smooth_task(w);
-  task.held = HeldPart{"cube", Eigen::Isometry3d::Identity()};
+  task.held = tandem::sim::HeldPart{"cube", Eigen::Isometry3d::Identity()};
   task.held->in_gripper.translation() = Eigen::Vector3d(-0.015, -0.015, 0.097);
   CancelToken cancel;
   const TaskReport r = verify_task(0, task, w, cube, {}, nullptr, cancel);
@@ -228,14 +228,15 @@ TEST(SimTracking, MalformedTrajectoryIsRefusedNamingTheTask) {
 }
 
 namespace {
-// The table plane as a scene: clearance = height of the flange above z = `floor` (planner FK of the simulated q).
+// The plane z = `floor` as a scene: the flange (planner FK of the simulated q) touches it below.
 class FloorScene : public SceneCheck {
  public:
   FloorScene(const Arm& arm, double floor) : arm_(arm), floor_(floor) {}
-  double clearance(std::size_t, double t, const Eigen::VectorXd& q) const override {
+  SceneContact contact(std::size_t, double t, const Eigen::VectorXd& q) const override {
     const std::lock_guard<std::mutex> lock(mutex_);
     times_.push_back(t);
-    return arm_.robot->tip_pose(q, arm_.base).translation().z() - floor_;
+    if (arm_.robot->tip_pose(q, arm_.base).translation().z() > floor_) return {};
+    return {"flange", "floor"};
   }
   std::vector<double> times() const { return times_; }
 
@@ -247,8 +248,8 @@ class FloorScene : public SceneCheck {
 };
 }  // namespace
 
-// The hook sees simulated configurations at most 10 ms apart over the whole task; contact fails a transfer but not
-// an insertion.
+// The hook sees simulated configurations at most 10 ms apart over the whole task; a contact fails the task naming
+// the bodies and the time of the first one.
 TEST(SimTracking, SceneCheckSeesSimulatedConfigurationsEvery10ms) {
   const Workcell& w = panda_workcell();
   ArmTask task = smooth_task(w);
@@ -259,10 +260,10 @@ TEST(SimTracking, SceneCheckSeesSimulatedConfigurationsEvery10ms) {
   const FloorScene clear(w.move(), lowest - 0.05);
   const TaskReport ok = verify_task(0, task, w, Assembly{}, {}, &clear, cancel);
   EXPECT_TRUE(ok.pass) << ok.reason;
-  ASSERT_TRUE(ok.min_clearance);
-  EXPECT_NEAR(*ok.min_clearance, 0.05, 1e-3);  // simulated ≈ planned: within the tracking error's lever arm
+  EXPECT_EQ(ok.contacts_outside_windows, 0u);
   const auto times = clear.times();
   ASSERT_EQ(times.size(), ok.samples);
+  EXPECT_EQ(ok.scene_checked, ok.samples);
   EXPECT_EQ(times.front(), 0.0);
   EXPECT_NEAR(times.back(), task.trajectory.duration(), 1e-9);
   for (std::size_t i = 1; i < times.size(); ++i) EXPECT_LE(times[i] - times[i - 1], 0.01 + 1e-9);
@@ -270,9 +271,10 @@ TEST(SimTracking, SceneCheckSeesSimulatedConfigurationsEvery10ms) {
   const FloorScene touching(w.move(), lowest + 0.01);
   const TaskReport hit = verify_task(0, task, w, Assembly{}, {}, &touching, cancel);
   EXPECT_FALSE(hit.pass);
-  EXPECT_NE(hit.reason.find("collision"), std::string::npos) << hit.reason;
-  task.kind = "insert";
-  EXPECT_TRUE(verify_task(0, task, w, Assembly{}, {}, &touching, cancel).pass);
+  EXPECT_GT(hit.contacts_outside_windows, 0u);
+  EXPECT_LT(hit.contacts_outside_windows, hit.scene_checked);
+  EXPECT_EQ(hit.first_contact, "flange and floor");
+  EXPECT_NE(hit.reason.find("collision: flange and floor at t = "), std::string::npos) << hit.reason;
 }
 
 TEST(SimTracking, VerdictsIdenticalForOneAndTwoWorkers) {

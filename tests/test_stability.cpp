@@ -265,12 +265,16 @@ Verification sample_verification() {
   t.torque_joint = 1;
   t.max_velocity_ratio = 0.397;
   t.velocity_joint = 0;
-  t.min_clearance = 0.0123;
+  t.scene_checked = 437;
   v.tasks.push_back(t);
   t.index = 1;
   t.pass = false;
   t.reason = "torque: panda_joint2 needs 6.4 x its 87 N·m limit at t = 0.300 s";
-  t.min_clearance.reset();
+  t.reason += "; collision: move arm link panda_link6 and part '3' at t = 0.310 s (4 of 437 simulated configurations "
+              "in contact)";
+  t.contacts_outside_windows = 4;
+  t.first_contact = "move arm link panda_link6 and part '3'";
+  t.first_contact_time = 0.31;
   t.velocity_joint = -1;
   v.tasks.push_back(t);
   StabilityReport s;
@@ -296,9 +300,11 @@ Verification sample_verification() {
 TEST(SimVerification, DocumentRoundTripsExactly) {
   const Verification v = sample_verification();
   const nlohmann::json doc = verification_json(v);
-  EXPECT_EQ(doc.at("format"), "tandem.verification/2");
+  EXPECT_EQ(doc.at("format"), "tandem.verification/3");
   EXPECT_EQ(doc.at("verdict"), "fail");
-  EXPECT_TRUE(doc.at("tasks")[1].at("min_clearance_m").is_null());
+  EXPECT_TRUE(doc.at("tasks")[0].at("first_contact").is_null());
+  EXPECT_EQ(doc.at("tasks")[1].at("first_contact"), "move arm link panda_link6 and part '3'");
+  EXPECT_EQ(doc.at("tasks")[1].at("contacts_outside_windows"), 4);
   EXPECT_TRUE(doc.at("tasks")[1].at("velocity_joint").is_null());
   EXPECT_EQ(doc.at("steps")[0].at("parts")[1].at("id"), "b");
   const Verification back = verification_from_json(nlohmann::json::parse(doc.dump()));
@@ -320,8 +326,8 @@ TEST(SimVerification, MalformedDocumentsAreRefusedNamingTheField) {
     return std::string("no error");
   };
   nlohmann::json bad = doc;
-  bad["format"] = "tandem.verification/1";  // before the rest/settle/drift bounds: refused, not misread
-  EXPECT_NE(message(bad).find("expected format tandem.verification/2"), std::string::npos) << message(bad);
+  bad["format"] = "tandem.verification/2";  // before the scene check: refused, not misread
+  EXPECT_NE(message(bad).find("expected format tandem.verification/3"), std::string::npos) << message(bad);
   bad = doc;
   bad["tasks"][1].erase("max_torque_ratio");
   EXPECT_NE(message(bad).find("tasks[1]: field 'max_torque_ratio' missing"), std::string::npos) << message(bad);

@@ -56,6 +56,7 @@ const VerifyBound kVerifyBounds[] = {{"settle_mm", &sim::StabilityOptions::settl
 
 sim::VerifyOptions requested_verify(const Context& c) {
   sim::VerifyOptions o = c.options<sim::VerifyOptions>();
+  o.motion = seeded<planner::MotionOptions>(c);
   const json requested = c.request_options("verify");
   for (const VerifyBound& b : kVerifyBounds) {
     if (!requested.contains(b.key)) continue;
@@ -209,10 +210,11 @@ void register_builtin_stages(Registry& registry) {
 
   using sim::VerifyResult;
   registry.add(make_stage<VerifyResult>(
-      "verify", {"sequence", "motion"},
+      "verify", {"sequence", "fixture", "motion"},
       {[](const Context& c, const CancelToken& stop, ProgressSink& p) {
          return sim::verify_plan(c.assembly(), c.get<SequenceResult>("sequence"), c.get<MotionResult>("motion"),
-                                 c.workcell(), requested_verify(c), c.executor(), stop, p);
+                                 c.workcell(), fixture::pickup_scene(c.get<FixtureResult>("fixture")),
+                                 requested_verify(c), c.executor(), stop, p);
        },
        [](const VerifyResult& r) {
          return outcome_of(r, {{"failing", r.verification.failures()}});

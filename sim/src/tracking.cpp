@@ -198,8 +198,10 @@ TaskReport verify_task(std::size_t index, const ArmTask& task, const planner::Wo
       if (vr > r.max_velocity_ratio) r.max_velocity_ratio = vr, r.velocity_joint = k, r.velocity_time = t;
     }
     if (scene) {
-      const double c = scene->clearance(index, t, q);
-      if (!r.min_clearance || c < *r.min_clearance) r.min_clearance = c, r.clearance_time = t;
+      ++r.scene_checked;
+      if (const planner::SceneContact c = scene->contact(index, t, q)) {
+        if (r.contacts_outside_windows++ == 0) r.first_contact = c.first + " and " + c.second, r.first_contact_time = t;
+      }
     }
     ++r.samples;
   };
@@ -232,9 +234,10 @@ TaskReport verify_task(std::size_t index, const ArmTask& task, const planner::Wo
     failed.push_back(format("velocity: %s reaches %.3g x its %.4g rad/s limit at t = %.3f s",
                             joint(r.velocity_joint).c_str(), r.max_velocity_ratio,
                             robot.joints()[static_cast<std::size_t>(r.velocity_joint)].velocity, r.velocity_time));
-  if (r.min_clearance && *r.min_clearance <= 0 && !contact_allowed(task.kind))
-    failed.push_back(
-        format("collision: clearance %.3g m at t = %.3f s outside an insertion", *r.min_clearance, r.clearance_time));
+  if (r.contacts_outside_windows > 0)
+    failed.push_back(format("collision: %s at t = %.3f s (%zu of %zu simulated configurations in contact)",
+                            r.first_contact.c_str(), r.first_contact_time, r.contacts_outside_windows,
+                            r.scene_checked));
   for (const auto& f : failed) r.reason += (r.reason.empty() ? "" : "; ") + f;
   r.pass = failed.empty();
   return r;

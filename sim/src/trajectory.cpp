@@ -35,8 +35,6 @@ void JointTrajectory::validate(const std::string& where) const {
   }
 }
 
-bool contact_allowed(const std::string& kind) { return kind == "insert"; }
-
 JointTrajectory rest_to_rest(const planner::RobotModel& robot, const std::vector<Eigen::VectorXd>& waypoints,
                              double velocity_fraction, double max_acceleration, double rate) {
   if (waypoints.size() < 2) throw planner::InputError("rest_to_rest: needs at least 2 waypoints");

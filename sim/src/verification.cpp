@@ -11,7 +11,7 @@ namespace {
 using nlohmann::json;
 using planner::InputError;
 
-constexpr const char* kFormat = "tandem.verification/2";
+constexpr const char* kFormat = "tandem.verification/3";
 
 // The numeric margins of a task by name, shared by the writer and the reader.
 constexpr std::pair<const char*, double TaskReport::*> kTaskNumbers[] = {
@@ -23,7 +23,7 @@ constexpr std::pair<const char*, double TaskReport::*> kTaskNumbers[] = {
     {"torque_time_s", &TaskReport::torque_time},
     {"max_velocity_ratio", &TaskReport::max_velocity_ratio},
     {"velocity_time_s", &TaskReport::velocity_time},
-    {"clearance_time_s", &TaskReport::clearance_time}};
+    {"first_contact_time_s", &TaskReport::first_contact_time}};
 constexpr std::pair<const char*, int TaskReport::*> kTaskJoints[] = {{"tracking_joint", &TaskReport::tracking_joint},
                                                                      {"torque_joint", &TaskReport::torque_joint},
                                                                      {"velocity_joint", &TaskReport::velocity_joint}};
@@ -34,7 +34,9 @@ json task_json(const TaskReport& t) {
   for (const auto& [name, field] : kTaskNumbers) j[name] = t.*field;
   // Joint indices into the arm's joints; −1 (none, e.g. an all-zero margin) is written as null.
   for (const auto& [name, field] : kTaskJoints) j[name] = t.*field < 0 ? json(nullptr) : json(t.*field);
-  j["min_clearance_m"] = t.min_clearance ? json(*t.min_clearance) : json(nullptr);
+  j["scene_checked"] = t.scene_checked;
+  j["contacts_outside_windows"] = t.contacts_outside_windows;
+  j["first_contact"] = t.first_contact.empty() ? json(nullptr) : json(t.first_contact);
   return j;
 }
 
@@ -123,9 +125,11 @@ Verification verification_from_json(const nlohmann::json& doc) {
     for (const auto& [name, f] : kTaskNumbers) t.*f = field<double>(j, where, name);
     for (const auto& [name, f] : kTaskJoints)
       t.*f = j.contains(name) && j.at(name).is_null() ? -1 : field<int>(j, where, name);
-    if (!j.contains("min_clearance_m"))
-      throw InputError("verification.json: " + where + ": field 'min_clearance_m' missing");
-    if (!j.at("min_clearance_m").is_null()) t.min_clearance = field<double>(j, where, "min_clearance_m");
+    t.scene_checked = field<std::size_t>(j, where, "scene_checked");
+    t.contacts_outside_windows = field<std::size_t>(j, where, "contacts_outside_windows");
+    if (!j.contains("first_contact"))
+      throw InputError("verification.json: " + where + ": field 'first_contact' missing");
+    if (!j.at("first_contact").is_null()) t.first_contact = field<std::string>(j, where, "first_contact");
     v.tasks.push_back(std::move(t));
   }
   const json& steps = array_field(doc, "", "steps");

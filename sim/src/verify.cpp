@@ -2,6 +2,7 @@
 #include "tandem/sim/verify.h"
 
 #include <algorithm>
+#include <optional>
 
 #include "tandem/planner/error.h"
 #include "tandem/planner/format.h"
@@ -38,6 +39,20 @@ std::vector<ArmTask> arm_tasks(const planner::MotionResult& motion, std::vector<
 
 namespace {
 
+// The motion scene asked with motion.json's task index of each verified task.
+class MotionScene : public SceneCheck {
+ public:
+  MotionScene(const planner::TaskScenes& scenes, const std::vector<std::size_t>& indices)
+      : scenes_(scenes), indices_(indices) {}
+  planner::SceneContact contact(std::size_t task, double t, const Eigen::VectorXd& q) const override {
+    return scenes_.contact(indices_.at(task), t, q);
+  }
+
+ private:
+  const planner::TaskScenes& scenes_;
+  const std::vector<std::size_t>& indices_;
+};
+
 VerifyResult with_verdict(Verification v) {
   VerifyResult r;
   r.verification = std::move(v);
@@ -54,7 +69,7 @@ VerifyResult with_verdict(Verification v) {
 
 VerifyResult verify_plan(const planner::Assembly& assembly, const planner::SequenceResult& sequence,
                          const planner::MotionResult& motion, const planner::Workcell& workcell,
-                         const VerifyOptions& options, planner::Executor& executor, const planner::CancelToken& cancel,
+                         const planner::PickupScene& pickup, const VerifyOptions& options, planner::Executor& executor, const planner::CancelToken& cancel,
                          planner::ProgressSink& progress) {
   if (motion.status != planner::Status::Succeeded)
     throw planner::InputError(std::string("verify: the motion stage did not succeed (") +
@@ -63,7 +78,13 @@ VerifyResult verify_plan(const planner::Assembly& assembly, const planner::Seque
   const std::vector<ArmTask> tasks = arm_tasks(motion, indices);
   Verification v;
   progress.progress("verify", 0.0, "tracking " + std::to_string(tasks.size()) + " arm motions");
-  v.tasks = verify_tasks(tasks, workcell, assembly, options.tracking, nullptr, executor, cancel);
+  std::optional<planner::TaskScenes> scenes;
+  std::optional<MotionScene> scene;
+  if (options.check_scene) {
+    scenes.emplace(assembly, workcell, pickup, motion, options.motion, executor);
+    scene.emplace(*scenes, indices);
+  }
+  v.tasks = verify_tasks(tasks, workcell, assembly, options.tracking, scene ? &*scene : nullptr, executor, cancel);
   for (std::size_t i = 0; i < v.tasks.size(); ++i) v.tasks[i].index = indices[i];
   if (options.check_stability) {
     progress.progress("verify", 0.5, "settling " + std::to_string(sequence.steps.size()) + " sub-assemblies");

@@ -4,6 +4,8 @@
 
 #include <fcl/narrowphase/collision.h>
 
+#include <algorithm>
+
 #include "tandem/planner/error.h"
 #include "tandem/planner/geometry/solid.h"
 
@@ -16,13 +18,18 @@ Aabb mesh_box(const TriMesh& m) {
   return b;
 }
 
-SceneMesh scene_mesh(const TriMesh& mesh, std::shared_ptr<const Bvh> plain, double buffer) {
+SceneMesh scene_mesh(const TriMesh& mesh, std::shared_ptr<const Bvh> plain, double buffer, bool with_buffer) {
   SceneMesh s;
   s.plain = plain ? std::move(plain) : build_bvh(mesh);
   s.box = mesh_box(mesh);
-  const TriMesh grown = buffered_mesh(mesh, buffer);
-  s.buffered = build_bvh(grown);
-  s.buffered_box = mesh_box(grown);
+  if (with_buffer) {
+    const TriMesh grown = buffered_mesh(mesh, buffer);
+    s.buffered = build_bvh(grown);
+    s.buffered_box = mesh_box(grown);
+  } else {
+    s.buffered = s.plain;
+    s.buffered_box = s.box;
+  }
   s.hull = convex_hull(mesh.vertices).vertices;
   return s;
 }
@@ -58,7 +65,7 @@ int World::index(const std::string& id) const {
 }
 
 World make_world(const Assembly& assembly, const Workcell& workcell, const PickupScene& pickup,
-                 const MotionOptions& options, Executor& executor) {
+                 const MotionOptions& options, Executor& executor, bool with_buffers) {
   World w;
   w.workcell = &workcell;
   w.options = options;
@@ -75,9 +82,9 @@ World make_world(const Assembly& assembly, const Workcell& workcell, const Picku
   const double buffer = workcell.buffers.part;
   executor.parallel_for(assembly.parts.size() + 1, [&](std::size_t i) {
     if (i < assembly.parts.size()) {
-      w.parts[i] = scene_mesh(assembly.parts[i].mesh, assembly.parts[i].bvh, buffer);
+      w.parts[i] = scene_mesh(assembly.parts[i].mesh, assembly.parts[i].bvh, buffer, with_buffers);
     } else if (!pickup.fixture.faces.empty()) {
-      w.fixture = scene_mesh(pickup.fixture, nullptr, buffer);
+      w.fixture = scene_mesh(pickup.fixture, nullptr, buffer, with_buffers);
     }
   });
   for (ArmRole role : {ArmRole::Move, ArmRole::Hold}) {
@@ -177,7 +184,7 @@ Hit Checker::check(const JointRef& q, bool buffered, Allow allow) {
     const int eef = arm_.robot->dof() - 1;
     for (const auto& l : links)
       if (bodies_.joint[l.tag] < eef && touches_mesh(l, *held_mesh->plain, held_pose, held_box, tally))
-        return {"arm-held"};
+        return {"arm-held", -1, l.tag};
   }
 
   // The other arm, frozen: its arm and gripper against this arm, gripper and part.
@@ -190,9 +197,9 @@ Hit Checker::check(const JointRef& q, bool buffered, Allow allow) {
     return false;
   };
   for (const auto& l : all_links)
-    if (against_other(l)) return {"arm-other-arm"};
+    if (against_other(l)) return {"arm-other-arm", -1, l.tag};
   for (const auto& g : grip_buffered)
-    if (against_other(g)) return {"gripper-other-arm"};
+    if (against_other(g)) return {"gripper-other-arm", -1, g.tag};
   if (held && held_box.overlaps(other_box))
     for (const auto& o : buffered ? other_vs_part_buffered_ : other_vs_part_plain_)
       if (touches_mesh(o, *held_mesh->plain, held_pose, held_box, tally)) return {"held-other-arm"};
@@ -201,9 +208,9 @@ Hit Checker::check(const JointRef& q, bool buffered, Allow allow) {
   auto against_mesh = [&](const Bvh& mesh, const Eigen::Isometry3d& pose, const Aabb& box, int part,
                           const char* arm_what, const char* grip_what, const char* held_what) -> Hit {
     for (const auto& l : links)
-      if (touches_mesh(l, mesh, pose, box, tally)) return {arm_what, part};
+      if (touches_mesh(l, mesh, pose, box, tally)) return {arm_what, part, l.tag};
     for (const auto& g : grip_plain)
-      if (touches_mesh(g, mesh, pose, box, tally)) return {grip_what, part};
+      if (touches_mesh(g, mesh, pose, box, tally)) return {grip_what, part, g.tag};
     if (held && !allow.held_contacts && meshes_touch(*held_mesh->plain, held_pose, held_box, mesh, pose, box, tally))
       return {held_what, part};
     return {};
@@ -224,21 +231,59 @@ Hit Checker::check(const JointRef& q, bool buffered, Allow allow) {
   return {};
 }
 
-std::vector<std::string> Checker::held_contacts(const JointRef& q) {
+std::vector<std::string> Checker::held_contacts(const JointRef& q, const std::vector<std::string>& skip) {
   std::vector<std::string> out;
   if (frozen_.held < 0) return out;
+  auto tested = [&](const std::string& body) { return std::find(skip.begin(), skip.end(), body) == skip.end(); };
   const SceneMesh& m = world_.parts[frozen_.held];
   const Eigen::Isometry3d pose = gripper_pose(q) * frozen_.held_in_gripper;
   Aabb box;
   for (const auto& v : m.hull) box.extend(pose * v);
   for (const Still& s : still_)
-    if (meshes_touch(*m.plain, pose, box, *world_.parts[s.part].plain, s.pose, s.box, tally))
+    if (tested(world_.ids[s.part]) &&
+        meshes_touch(*m.plain, pose, box, *world_.parts[s.part].plain, s.pose, s.box, tally))
       out.push_back(world_.ids[s.part]);
-  if (world_.fixture &&
+  if (world_.fixture && tested("fixture") &&
       meshes_touch(*m.plain, pose, box, *world_.fixture->plain, Eigen::Isometry3d::Identity(), fixture_box_, tally))
     out.push_back("fixture");
-  if (held_on_ground(pose, box, world_.part_ground_plain)) out.push_back("table");
+  if (tested("table") && held_on_ground(pose, box, world_.part_ground_plain)) out.push_back("table");
   return out;
+}
+
+SceneContact Checker::bodies(const Hit& hit) const {
+  if (!hit) return {};
+  const std::string role = to_string(frozen_.arm), other_role = to_string(frozen_.arm == ArmRole::Move ? ArmRole::Hold : ArmRole::Move);
+  const std::string what = hit.what;
+  const std::size_t dash = what.find('-');
+  const std::string mover = what.substr(0, dash), obstacle = what.substr(dash + 1);
+  auto held_name = [&] { return "held part '" + world_.ids[frozen_.held] + "'"; };
+  auto piece_kind = [&] {
+    switch (gripper_.kinds[hit.piece]) {
+      case PieceKind::Hand: return " hand";
+      case PieceKind::Knuckle: return " knuckle";
+      case PieceKind::Finger: return " finger";
+      case PieceKind::Sensor: return " sensor";
+    }
+    return "";
+  };
+  SceneContact c;
+  if (mover == "arm") {
+    c.first = role + " arm";
+    if (hit.piece >= 0) c.first += " link " + arm_.robot->links()[bodies_.link[hit.piece]].name;
+  } else if (mover == "gripper") {
+    c.first = role + " gripper";
+    if (hit.piece >= 0) c.first += piece_kind();
+  } else {
+    c.first = held_name();
+  }
+  if (obstacle == "part") c.second = "part '" + world_.ids[hit.part] + "'";
+  else if (obstacle == "other-arm") c.second = other_role + " arm or gripper";
+  else if (obstacle == "self") c.second = role + " arm (itself)";
+  else if (obstacle == "gripper") c.second = role + " gripper";
+  else if (obstacle == "held") c.second = held_name();
+  else if (obstacle == "workspace") c.second = "workspace boundary";
+  else c.second = obstacle;  // "table", "fixture"
+  return c;
 }
 
 std::string Checker::describe(const Hit& hit) const {

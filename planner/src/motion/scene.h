@@ -11,6 +11,7 @@
 
 #include "tandem/planner/collision/bodies.h"
 #include "tandem/planner/motion.h"
+#include "tandem/planner/motion/scene_check.h"
 
 namespace tandem::planner::motion {
 // The motion checks are written in terms of the shared collision bodies.
@@ -42,9 +43,10 @@ struct World {
   int index(const std::string& id) const;  ///< −1 when absent
 };
 
-/// Builds the world; throws InputError when a part has no pickup pose.
+/// Builds the world; throws InputError when a part has no pickup pose. Without buffers the buffered meshes are the
+/// plain ones (for unbuffered checks only).
 World make_world(const Assembly& assembly, const Workcell& workcell, const PickupScene& pickup,
-                 const MotionOptions& options, Executor& executor);
+                 const MotionOptions& options, Executor& executor, bool with_buffers = true);
 
 /// The frozen world of one motion: the moving arm's opening and held part, the world pose of every other part, the
 /// other arm where it stands.
@@ -64,10 +66,12 @@ struct Allow {
   bool held_ground = false;    ///< the held part within the buffered ground margin (walks that end with a lift)
 };
 
-/// The first collision a check found: what, and the part involved (−1: none).
+/// The first collision a check found: what, the part involved (−1: none) and the moving arm's or gripper's piece
+/// (index into its bodies; −1: not known).
 struct Hit {
   const char* what = nullptr;
   int part = -1;
+  int piece = -1;
   explicit operator bool() const { return what != nullptr; }
 };
 
@@ -82,8 +86,11 @@ class Checker {
   bool valid(const JointRef& q, bool buffered, Allow allow = {}) { return !check(q, buffered, allow); }
   /// "arm-part 3", "held-fixture", ... for a hit.
   std::string describe(const Hit& hit) const;
-  /// The bodies the held part touches at q (unbuffered): part ids, "fixture", "table".
-  std::vector<std::string> held_contacts(const JointRef& q);
+  /// The two bodies of a hit, named for an engineer ("move arm link panda_link5", "part '3'").
+  SceneContact bodies(const Hit& hit) const;
+  /// The bodies the held part touches at q (unbuffered): part ids, "fixture", "table"; those in `skip` are not
+  /// tested.
+  std::vector<std::string> held_contacts(const JointRef& q, const std::vector<std::string>& skip = {});
   const Arm& arm() const { return arm_; }
   const Frozen& frozen() const { return frozen_; }
   /// Gripper pose at q.

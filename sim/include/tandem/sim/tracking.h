@@ -3,7 +3,7 @@
 // (inverse dynamics of the same model + PD on the tracking error) that follows the time-parameterised trajectory;
 // the joint torques are clamped at the URDF effort limits as the motors would be. Measured per task: the tracking
 // error, the commanded torque against the effort limit, the joint speed against the velocity limit and, through a
-// SceneCheck, the clearance of the simulated (not the planned) configurations.
+// SceneCheck, contacts of the simulated (not the planned) configurations with the scene.
 #include <Eigen/Core>
 #include <cstddef>
 #include <optional>
@@ -12,6 +12,7 @@
 
 #include "tandem/planner/executor.h"
 #include "tandem/planner/geometry/assembly.h"
+#include "tandem/planner/motion/scene_check.h"
 #include "tandem/planner/robot/workcell.h"
 #include "tandem/sim/arm_model.h"
 #include "tandem/sim/mass.h"
@@ -33,9 +34,10 @@ struct TrackingOptions {
 class SceneCheck {
  public:
   virtual ~SceneCheck() = default;
-  /// Clearance (m) between the moving arm (with gripper and held part) at simulated configuration q, t seconds
-  /// into task `task`, and everything else in the scene; ≤ 0 means contact.
-  virtual double clearance(std::size_t task, double t, const Eigen::VectorXd& q) const = 0;
+  /// The first contact the task's contact windows do not allow between the moving arm (with its gripper and held
+  /// part) at simulated configuration q (rad), t seconds into task `task` (its position in the verified list), and
+  /// everything else in the scene; empty when none.
+  virtual planner::SceneContact contact(std::size_t task, double t, const Eigen::VectorXd& q) const = 0;
 };
 
 /// What simulating one task measured. Times are seconds from the task's first sample; joints are indices into the
@@ -46,7 +48,7 @@ struct TaskReport {
   std::string kind;       ///< the task's kind, as given
   bool pass = false;
   /// Empty when it passes; otherwise one clause per failed criterion, "; "-separated, each starting with its name:
-  /// "tracking", "torque", "velocity" or "collision".
+  /// "tracking", "torque", "velocity" or "collision" (naming the two bodies and the time of the first contact).
   std::string reason;
   double duration = 0.0;            ///< simulated seconds
   std::size_t samples = 0;          ///< measured configurations
@@ -60,8 +62,10 @@ struct TaskReport {
   double max_velocity_ratio = 0.0;  ///< simulated |q̇| / velocity limit
   int velocity_joint = -1;
   double velocity_time = 0.0;
-  std::optional<double> min_clearance;  ///< m; absent without a SceneCheck
-  double clearance_time = 0.0;
+  std::size_t scene_checked = 0;             ///< configurations checked against the scene (0: no SceneCheck)
+  std::size_t contacts_outside_windows = 0;  ///< of those, the ones with a contact the task's windows do not allow
+  std::string first_contact;                 ///< its two bodies, "A and B"; empty when none
+  double first_contact_time = 0.0;           ///< s
 };
 
 /// The rigid bodies an arm carries in a task, in its flange frame: the gripper and, when given, the held part (mass

@@ -42,9 +42,6 @@ struct ArmTask {
   JointTrajectory trajectory;
 };
 
-/// Whether a task of this kind may touch its surroundings: the insertion segment, where the part meets its mates.
-bool contact_allowed(const std::string& kind);
-
 /// A rest-to-rest trajectory through `waypoints` (rad): per segment the minimum-jerk polynomial, its duration the
 /// shortest multiple of 1/rate seconds keeping every joint within `velocity_fraction` of its velocity limit and
 /// below `max_acceleration` (rad/s²), sampled at `rate` Hz. A stand-in for motion.json in tests and benchmarks.

@@ -1,5 +1,5 @@
 #pragma once
-// The verify stage's result and its document, verification.json ("format": "tandem.verification/2"): the overall
+// The verify stage's result and its document, verification.json ("format": "tandem.verification/3"): the overall
 // verdict, every task's measured margins and every assembly step's stability, with an exact round trip.
 #include <nlohmann/json.hpp>
 #include <string>
@@ -21,10 +21,10 @@ struct Verification {
   std::vector<std::string> failures() const;
 };
 
-/// The tandem.verification/2 document.
+/// The tandem.verification/3 document.
 nlohmann::json verification_json(const Verification& verification);
 
-/// Reads a tandem.verification/2 document back: verification_json of the result equals the document. Throws
+/// Reads a tandem.verification/3 document back: verification_json of the result equals the document. Throws
 /// InputError naming the field when it is malformed.
 Verification verification_from_json(const nlohmann::json& document);
 

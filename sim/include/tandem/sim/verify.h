@@ -18,6 +18,8 @@ struct VerifyOptions {
   TrackingOptions tracking;
   StabilityOptions stability;
   bool check_stability = true;  ///< false: trajectories only (the steps list stays empty)
+  bool check_scene = true;      ///< false: the simulated configurations are not checked against the motion scene
+  planner::MotionOptions motion;  ///< the options the motion was planned with (its scene's closed_slack_ratio)
 };
 
 /// Outcome of the verify stage: Succeeded when every task passes and every step is stable, else Failed with the
@@ -32,14 +34,15 @@ struct VerifyResult {
 /// index of its task in motion.json in `indices`.
 std::vector<ArmTask> arm_tasks(const planner::MotionResult& motion, std::vector<std::size_t>& indices);
 
-/// Verifies the planned motions and the sub-assemblies of `sequence`. TaskReport::index is the task's index in
+/// Verifies the planned motions (tracked in Simbody, each simulated configuration checked against the motion scene
+/// of `pickup`'s fixture and poses) and the sub-assemblies of `sequence`. TaskReport::index is the task's index in
 /// motion.json. Throws planner::InputError when motion did not succeed or its tasks are malformed; throws Cancelled.
 VerifyResult verify_plan(const planner::Assembly& assembly, const planner::SequenceResult& sequence,
                          const planner::MotionResult& motion, const planner::Workcell& workcell,
-                         const VerifyOptions& options, planner::Executor& executor, const planner::CancelToken& cancel,
+                         const planner::PickupScene& pickup, const VerifyOptions& options, planner::Executor& executor, const planner::CancelToken& cancel,
                          planner::ProgressSink& progress);
 
-/// The stage checkpoint: verification.json (tandem.verification/2), from which the result reads back exactly.
+/// The stage checkpoint: verification.json (tandem.verification/3), from which the result reads back exactly.
 nlohmann::json verify_json(const VerifyResult& result);
 VerifyResult verify_from_json(const nlohmann::json& document);
 
