@@ -14,6 +14,7 @@
 #include "tandem/planner/geometry/solid.h"
 #include "tandem/planner/paths.h"
 #include "tandem/planner/robot/workcell.h"
+#include "test_helpers.h"
 
 using namespace tandem::planner;
 
@@ -51,11 +52,6 @@ const GripperPiece& piece(const std::vector<GripperPiece>& pieces, const std::st
     if (p.name == name) return p;
   throw std::runtime_error("no piece " + name);
 }
-
-bool has_assets(const std::string& rel) { return std::filesystem::exists(assets_dir() / rel); }
-
-#define REQUIRE_ASSET(rel) \
-  if (!has_assets(rel)) GTEST_SKIP() << "needs " << (assets_dir() / rel) << " (set TANDEM_ASSETS to the shared assets)"
 
 std::string error_of(const std::string& what) {
   try {
@@ -207,7 +203,7 @@ std::pair<double, double> enclosure(const TriMesh& outer, const TriMesh& inner) 
 // stay within 3 mm of them everywhere, at every opening. The real finger pad reaches 0.13 mm past the jaw plane
 // (the mesh starts at y = −0.013 cm), so enclosure is checked to 0.2 mm.
 TEST(Gripper, BuiltinPandaHandEnclosesTheRealMeshesWithin3mm) {
-  REQUIRE_ASSET("panda/collision/hand.obj");
+  TANDEM_SKIP_WITHOUT_ASSET("panda/collision/hand.obj");
   const auto dir = assets_dir() / "panda/collision";
   const TriMesh real_hand = read_mesh_file(dir / "hand.obj", 0.01);
   const TriMesh real_finger = read_mesh_file(dir / "finger.obj", 0.01);
@@ -233,7 +229,7 @@ TEST(Gripper, BuiltinPandaHandEnclosesTheRealMeshesWithin3mm) {
 }
 
 TEST(Gripper, PandaMeshGeometryMirrorsTheRightFinger) {
-  REQUIRE_ASSET("panda/collision/finger.obj");
+  TANDEM_SKIP_WITHOUT_ASSET("panda/collision/finger.obj");
   const Gripper g = Gripper::make(GripperType::Panda, false, assets_dir() / "panda/collision");
   const auto pieces = g.geometry(0.5);
   const auto& left = piece(pieces, "panda_leftfinger").mesh;
@@ -328,7 +324,7 @@ TEST(Workcell, PandaGripperPointsDownAtRest) {
 }
 
 TEST(Workcell, Ur5eMatchesSpecNumbers) {
-  REQUIRE_ASSET("ur5e/ur5e.urdf");
+  TANDEM_SKIP_WITHOUT_ASSET("ur5e/ur5e.urdf");
   const Workcell w = load_workcell("ur5e");
   EXPECT_EQ(w.move().robot->dof(), 6);
   EXPECT_EQ(w.move().robot, w.hold().robot);
@@ -343,7 +339,7 @@ TEST(Workcell, Ur5eMatchesSpecNumbers) {
 }
 
 TEST(Workcell, Xarm7MatchesSpecNumbers) {
-  REQUIRE_ASSET("xarm7/xarm7.urdf");
+  TANDEM_SKIP_WITHOUT_ASSET("xarm7/xarm7.urdf");
   const Workcell w = load_workcell("xarm7");
   EXPECT_EQ(w.move().robot->dof(), 7);
   expect_vec(w.move().base.translation(), Eigen::Vector3d(0.3625, 0.25, 0));
@@ -357,7 +353,7 @@ TEST(Workcell, Xarm7MatchesSpecNumbers) {
 }
 
 TEST(Workcell, UrdfFileGivesBothArmsThatRobot) {
-  REQUIRE_ASSET("panda/panda.urdf");
+  TANDEM_SKIP_WITHOUT_ASSET("panda/panda.urdf");
   const Workcell w = load_workcell((assets_dir() / "panda/panda.urdf").string());
   EXPECT_EQ(w.name, "panda");
   EXPECT_EQ(w.move().robot, w.hold().robot);

@@ -103,9 +103,13 @@ inline std::filesystem::path shared_assets(const std::string& sub) {
 
 }  // namespace tandem::test
 
-/// Skips the current test, saying which shared asset is missing.
-#define TANDEM_REQUIRE_ASSET(var, sub)                                                                   \
-  const std::filesystem::path var = ::tandem::test::shared_assets(sub);                                 \
-  if (var.empty())                                                                                       \
-  GTEST_SKIP() << "shared asset " << (::tandem::planner::assets_dir() / (sub)).string()                \
+/// Skips the current test, saying which shared asset (a path under the assets folder) is missing.
+#define TANDEM_SKIP_WITHOUT_ASSET(sub)                                                    \
+  if (::tandem::test::shared_assets(sub).empty())                                         \
+  GTEST_SKIP() << "shared asset " << (::tandem::planner::assets_dir() / (sub)).string() \
                << " is absent (set TANDEM_ASSETS to the folder holding fabrica/, panda/, ...)"
+
+/// The same, keeping the asset's path in `var` for the test.
+#define TANDEM_REQUIRE_ASSET(var, sub)                                    \
+  const std::filesystem::path var = ::tandem::test::shared_assets(sub); \
+  TANDEM_SKIP_WITHOUT_ASSET(sub)

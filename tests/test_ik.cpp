@@ -12,6 +12,7 @@
 #include "tandem/planner/error.h"
 #include "tandem/planner/robot/ik.h"
 #include "tandem/planner/paths.h"
+#include "test_helpers.h"
 
 using namespace tandem::planner;
 
@@ -73,8 +74,7 @@ TEST(Ik, BuiltinPandaRandomReachablePoses) {
 }
 
 TEST(Ik, Ur5eRandomReachablePoses) {
-  const auto urdf = assets_dir() / "ur5e/ur5e.urdf";
-  if (!std::filesystem::exists(urdf)) GTEST_SKIP() << "needs " << urdf << " (set TANDEM_ASSETS)";
+  TANDEM_REQUIRE_ASSET(urdf, "ur5e/ur5e.urdf");
   const auto model = RobotModel::from_urdf({urdf, "base_link", "ee_link", 0.01, 0.01, false});
   Eigen::VectorXd rest(6);
   rest << 0, -kPi / 2, kPi / 2, -kPi / 2, -kPi / 2, 0;

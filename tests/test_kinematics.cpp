@@ -10,6 +10,7 @@
 #include "tandem/planner/error.h"
 #include "tandem/planner/paths.h"
 #include "tandem/planner/robot/robot.h"
+#include "test_helpers.h"
 
 using namespace tandem::planner;
 
@@ -88,9 +89,6 @@ std::vector<Eigen::VectorXd> test_configurations(const RobotModel& m, int random
 
 std::filesystem::path asset(const std::string& rel) { return assets_dir() / rel; }
 
-#define REQUIRE_ASSET(rel)                  \
-  if (!std::filesystem::exists(asset(rel))) \
-  GTEST_SKIP() << "needs " << asset(rel) << " (shared assets; set TANDEM_ASSETS to the folder holding it)"
 
 UrdfChainSpec panda_spec(bool geometry) {
   return {asset("panda/panda.urdf"), "panda_link0", "panda_link8", 1.0, 0.01, geometry};
@@ -116,13 +114,13 @@ void check_panda_against_dh(const RobotModel& m) {
 }  // namespace
 
 TEST(Kinematics, PandaUrdfMatchesPublishedDh) {
-  REQUIRE_ASSET("panda/panda.urdf");
+  TANDEM_SKIP_WITHOUT_ASSET("panda/panda.urdf");
   const auto m = RobotModel::from_urdf(panda_spec(false));
   check_panda_against_dh(*m);
 }
 
 TEST(Kinematics, PandaUrdfLimitsUseSoftLimits) {
-  REQUIRE_ASSET("panda/panda.urdf");
+  TANDEM_SKIP_WITHOUT_ASSET("panda/panda.urdf");
   const auto m = RobotModel::from_urdf(panda_spec(false));
   const double lo[7] = {-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973};
   const double hi[7] = {2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973};
@@ -152,7 +150,7 @@ TEST(Kinematics, BuiltinPandaMatchesPublishedDh) {
 // The URDF base_link is the DH base turned by π about z (at q = 0 the URDF puts the wrist at +x, DH at −x), and its
 // ee_link is the DH tool frame times Rx(π/2)·Rz(π/2) (the URDF's wrist rotations chain Ry(π/2)·Ry(π/2)·Rz(π/2)).
 TEST(Kinematics, Ur5eUrdfMatchesDhOfItsDimensions) {
-  REQUIRE_ASSET("ur5e/ur5e.urdf");
+  TANDEM_SKIP_WITHOUT_ASSET("ur5e/ur5e.urdf");
   const auto m = RobotModel::from_urdf({asset("ur5e/ur5e.urdf"), "base_link", "ee_link", 0.01, 0.01, false});
   ASSERT_EQ(m->dof(), 6);
   const double a[6] = {0, -0.425, -0.39225, 0, 0, 0};
@@ -179,7 +177,7 @@ TEST(Kinematics, Ur5eUrdfMatchesDhOfItsDimensions) {
 }
 
 TEST(Kinematics, Xarm7UrdfLoads) {
-  REQUIRE_ASSET("xarm7/xarm7.urdf");
+  TANDEM_SKIP_WITHOUT_ASSET("xarm7/xarm7.urdf");
   const auto m = RobotModel::from_urdf({asset("xarm7/xarm7.urdf"), "linkbase", "link7", 1.0, 0.01, true});
   EXPECT_EQ(m->dof(), 7);
   EXPECT_NEAR(m->shoulder().z(), 0.267, 1e-12);
@@ -194,7 +192,7 @@ TEST(Kinematics, Xarm7UrdfLoads) {
 // (hull vertices inside every face plane, within 1 mm). Link frames coincide (checked above against the DH table),
 // so the zero pose per link frame covers every configuration.
 TEST(Kinematics, BuiltinPandaShapesEncloseRealLinks) {
-  REQUIRE_ASSET("panda/panda.urdf");
+  TANDEM_SKIP_WITHOUT_ASSET("panda/panda.urdf");
   const auto real = RobotModel::from_urdf(panda_spec(true));
   const auto builtin = RobotModel::builtin_panda();
   for (int i = 0; i <= 7; ++i) {
@@ -332,7 +330,7 @@ TEST(Kinematics, BuiltinPandaHasIdentifiedDynamics) {
 // The shared panda.urdf has placeholder inertials (0.1 kg·m² on every axis of every link, round masses): they load,
 // and they are not the identified ones — which is why the Panda workcells verify with builtin:panda.
 TEST(Kinematics, SharedPandaUrdfInertialsArePlaceholders) {
-  REQUIRE_ASSET("panda/panda.urdf");
+  TANDEM_SKIP_WITHOUT_ASSET("panda/panda.urdf");
   const auto m = RobotModel::from_urdf(panda_spec(false));
   EXPECT_NEAR(m->body_inertial(0).mass, 2.7, 1e-12);
   EXPECT_NEAR(m->links()[1].inertial.inertia(0, 0), 0.1, 1e-12);
