@@ -5,7 +5,8 @@
 // two cores: every specialist keeps its checkpoint in --out, so the same command, killed and run again, goes on
 // where it was, and a finished specialist is only evaluated.
 // Usage: build/bin/bench_learn --out DIR [--workers K] [--cache DIR] [--only ASSEMBLY] [--steps N] [--envs N]
-//        [--trials N] [--seed S] [--socket predecessor|subassembly] [--generalist DIR]
+//        [--trials N] [--seed S] [--socket predecessor|subassembly] [--generalist DIR] [--no-specialists]
+//        (--no-specialists: open loop, untrained and generalist only, the specialist columns blank)
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -76,6 +77,9 @@ int main(int argc, char** argv) {
   std::string out, cache, only, generalist = learn::shipped_generalist().string(), socket_name = "predecessor";
   std::uint64_t steps = learn::TrainOptions{}.steps, seed = 42;
   std::size_t envs = learn::PpoSettings{}.envs, trials = 1024;
+  bool train_specialists = true;
+  for (int i = 1; i < argc; ++i)
+    if (!std::strcmp(argv[i], "--no-specialists")) train_specialists = false;
   for (int i = 1; i + 1 < argc; ++i) {
     if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     if (!std::strcmp(argv[i], "--cache")) cache = argv[i + 1];
@@ -97,10 +101,10 @@ int main(int argc, char** argv) {
   const bool have_generalist = fs::exists(fs::path(generalist) / "policy.pt");
   planner::ThreadPoolExecutor executor(workers);
   const std::string command =
-      planner::format("%s --out %s --workers %zu%s%s --steps %llu --envs %zu --trials %zu --seed %llu --socket %s", argv[0],
-                      out.c_str(), workers, cache.empty() ? "" : " --cache ", cache.c_str(),
+      planner::format("%s --out %s --workers %zu%s%s --steps %llu --envs %zu --trials %zu --seed %llu --socket %s%s",
+                      argv[0], out.c_str(), workers, cache.empty() ? "" : " --cache ", cache.c_str(),
                       static_cast<unsigned long long>(steps), envs, trials, static_cast<unsigned long long>(seed),
-                      socket_name.c_str());
+                      socket_name.c_str(), train_specialists ? "" : " --no-specialists");
   std::printf("command: %s\ngeneralist: %s\n\n", command.c_str(),
               have_generalist ? generalist.c_str() : "none (no policy.pt there): its column is blank");
   std::printf(
@@ -127,15 +131,19 @@ int main(int argc, char** argv) {
       train.train.steps = steps;
       train.train.seed = seed;
       planner::CancelToken cancel;
-      const auto log = pipeline::train_insertion_policy(train, executor, cancel, nullptr);
+      const auto log = train_specialists ? pipeline::train_insertion_policy(train, executor, cancel, nullptr)
+                                         : std::vector<learn::TrainRecord>{};
       const auto [open_loop, steps_in_plan] = evaluate(plan, "openloop", trials, seed, socket, executor);
       const double untrained = evaluate(plan, "gaussian", trials, seed, socket, executor).first;
-      const double specialist = evaluate(plan, train.out.string(), trials, seed, socket, executor).first;
+      const std::string specialist =
+          train_specialists ? planner::format("%.2f", evaluate(plan, train.out.string(), trials, seed, socket,
+                                                               executor).first)
+                            : "";
       const std::string general =
           have_generalist ? planner::format("%.2f", evaluate(plan, generalist, trials, seed, socket, executor).first)
                           : "";
-      std::printf("| %s | %zu | %.2f (%.2f) | %.2f | %.2f (%.2f) | %s (%.2f) | %llu | %llu | %.0f |\n", paper.name,
-                  steps_in_plan, open_loop, paper.open_loop, untrained, specialist, paper.specialist, general.c_str(),
+      std::printf("| %s | %zu | %.2f (%.2f) | %.2f | %s (%.2f) | %s (%.2f) | %llu | %llu | %.0f |\n", paper.name,
+                  steps_in_plan, open_loop, paper.open_loop, untrained, specialist.c_str(), paper.specialist, general.c_str(),
                   paper.generalist, static_cast<unsigned long long>(log.empty() ? 0 : log.back().steps),
                   static_cast<unsigned long long>(plateau_steps(log)), log.empty() ? 0.0 : log.back().seconds);
     } catch (const std::exception& e) {

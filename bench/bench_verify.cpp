@@ -1,9 +1,10 @@
 // Verification per shared Fabrica assembly on the Panda workcell: every arm motion of the motion stage's plan
 // simulated in Simbody (computed-torque tracking under gravity, each simulated configuration checked against the
-// motion scene) and each step's sub-assembly settled for stability, timed apart, beside the 3 s target. The upstream stages (precedence to motion) run once through the
-// pipeline and are not timed.
+// motion scene) and each step's sub-assembly settled for stability, timed apart and as the stage runs them, beside
+// the 3 s target. The upstream stages (precedence to motion) run once through the pipeline and are not timed.
 // Usage: build/bin/bench_verify [--workers K] [--only ASSEMBLY] [--cache DIR] [--stability-seconds S]
-//        [--contact field|mesh] [--no-scene]
+//        [--contact field|mesh] [--no-scene] [--transition-velocity V] [--friction-stiffness K] [--damping-time T]
+//        [--accuracy A]
 //        (--cache keeps the upstream stage documents per assembly; --stability-seconds simulates each
 //        sub-assembly for up to S seconds instead of 1). A stability run stops early once its parts are at rest or
 //        a part has moved beyond a limit: "stability simulated s" is the simulated time summed over the steps.
@@ -54,6 +55,7 @@ int main(int argc, char** argv) {
   double transition = StabilityOptions().transition_velocity;
   double friction_stiffness = StabilityOptions().friction_stiffness;
   double damping_time = StabilityOptions().damping_time;
+  double accuracy = StabilityOptions().accuracy;
   for (int i = 1; i + 1 < argc; ++i) {
     if (!std::strcmp(argv[i], "--only")) only = argv[i + 1];
     if (!std::strcmp(argv[i], "--cache")) cache = argv[i + 1];
@@ -62,6 +64,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--transition-velocity")) transition = std::atof(argv[i + 1]);
     if (!std::strcmp(argv[i], "--friction-stiffness")) friction_stiffness = std::atof(argv[i + 1]);
     if (!std::strcmp(argv[i], "--damping-time")) damping_time = std::atof(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--accuracy")) accuracy = std::atof(argv[i + 1]);
   }
   bool scene_check = true;
   for (int i = 1; i < argc; ++i)
@@ -71,15 +74,15 @@ int main(int argc, char** argv) {
   const Workcell workcell = load_workcell("panda");
   ThreadPoolExecutor executor(workers);
   std::printf("command: %s --workers %zu%s%s --stability-seconds %g --contact %s --transition-velocity %g "
-              "--friction-stiffness %g --damping-time %g%s (%zu threads)\n\n",
+              "--friction-stiffness %g --damping-time %g --accuracy %g%s (%zu threads)\n\n",
               argv[0], workers, cache.empty() ? "" : " --cache ", cache.c_str(), stability_seconds, contact.c_str(),
-              transition, friction_stiffness, damping_time, scene_check ? "" : " --no-scene", executor.concurrency());
+              transition, friction_stiffness, damping_time, accuracy, scene_check ? "" : " --no-scene", executor.concurrency());
   std::printf(
       "| assembly | arm motions | pass | simulated s | tracking wall s (scene check in) | scene build s | scene check "
       "cpu s | configurations checked | in contact | worst tracking mrad | worst torque ratio | worst velocity ratio | "
-      "steps | stable | at rest | stability simulated s | stability wall s | verification wall s | largest settle mm / "
-      "deg | largest drift mm / deg |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "steps | stable | at rest | stability simulated s | stability wall s | verification wall s (apart) | verify stage "
+      "wall s | largest settle mm / deg | largest drift mm / deg |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   const char* names[] = {"beam", "car", "cooling_manifold", "gamepad", "plumbers_block"};
   std::vector<std::string> notes;
   for (const char* name : names) {
@@ -90,7 +93,7 @@ int main(int argc, char** argv) {
       in = tandem::bench::cached_upstream(root / name, "motion", workcell.name, cache,
                                           {"precedence", "grasps", "sequence", "fixture", "motion"}, executor);
     } catch (const std::exception& e) {
-      std::printf("| %s | upstream failed | | | | | | | | | | | | | | | | | | |\n", name);
+      std::printf("| %s | upstream failed | | | | | | | | | | | | | | | | | | | |\n", name);
       notes.push_back(std::string(name) + ": " + std::string(e.what()).substr(0, 200));
       continue;
     }
@@ -127,11 +130,24 @@ int main(int argc, char** argv) {
     so.transition_velocity = transition;
     so.friction_stiffness = friction_stiffness;
     so.damping_time = damping_time;
+    so.accuracy = accuracy;
     so.model = contact == "mesh" ? ContactModel::Mesh : ContactModel::Field;
     t0 = std::chrono::steady_clock::now();
     v.steps = verify_stability(sequence_subassemblies(a, *in.get<SequenceResult>("sequence"), workcell),
                                workcell.table_z, so, executor, cancel);
     const double step_wall = seconds_since(t0);
+    // The stage as the pipeline runs it: tracking, scene check and settling in one parallel loop.
+    VerifyOptions vo;
+    vo.stability = so;
+    vo.check_scene = scene_check;
+    NullProgress quiet;
+    t0 = std::chrono::steady_clock::now();
+    const VerifyResult stage =
+        verify_plan(a, *in.get<SequenceResult>("sequence"), *in.get<MotionResult>("motion"), workcell,
+                    tandem::fixture::pickup_scene(*in.get<tandem::fixture::FixtureResult>("fixture")), vo, executor,
+                    cancel, quiet);
+    const double stage_wall = seconds_since(t0);
+    if (stage.verification.pass() != v.pass()) notes.push_back(std::string(name) + ": the stage's verdict differs");
     double settle = 0, settle_turn = 0, drift = 0, turn = 0, step_simulated = 0;
     std::size_t stable = 0, at_rest = 0;
     for (const StabilityReport& r : v.steps) {
@@ -145,10 +161,10 @@ int main(int argc, char** argv) {
     }
     std::printf(
         "| %s | %zu | %zu | %.1f | %.2f | %.2f | %.2f | %zu | %zu | %.3g | %.3f | %.3f | %zu | %zu | %zu | %.2f | %.2f "
-        "| %.2f | %.3g / %.3g | %.3g / %.3g |\n",
+        "| %.2f | %.2f | %.3g / %.3g | %.3g / %.3g |\n",
         name, v.tasks.size(), pass, simulated, task_wall, scene_build, scene ? scene->seconds() : 0.0, checked,
         touching, err * 1e3, torque, velocity, v.steps.size(), stable, at_rest,
-        step_simulated, step_wall, task_wall + step_wall, settle * 1e3, settle_turn * 180 / M_PI, drift * 1e3,
+        step_simulated, step_wall, task_wall + step_wall, stage_wall, settle * 1e3, settle_turn * 180 / M_PI, drift * 1e3,
         turn * 180 / M_PI);
     std::fflush(stdout);
     for (const auto& f : v.failures()) notes.push_back(std::string(name) + ": " + f);

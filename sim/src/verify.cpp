@@ -77,20 +77,31 @@ VerifyResult verify_plan(const planner::Assembly& assembly, const planner::Seque
   std::vector<std::size_t> indices;
   const std::vector<ArmTask> tasks = arm_tasks(motion, indices);
   Verification v;
-  progress.progress("verify", 0.0, "tracking " + std::to_string(tasks.size()) + " arm motions");
   std::optional<planner::TaskScenes> scenes;
   std::optional<MotionScene> scene;
   if (options.check_scene) {
     scenes.emplace(assembly, workcell, pickup, motion, options.motion, executor);
     scene.emplace(*scenes, indices);
   }
-  v.tasks = verify_tasks(tasks, workcell, assembly, options.tracking, scene ? &*scene : nullptr, executor, cancel);
-  for (std::size_t i = 0; i < v.tasks.size(); ++i) v.tasks[i].index = indices[i];
-  if (options.check_stability) {
-    progress.progress("verify", 0.5, "settling " + std::to_string(sequence.steps.size()) + " sub-assemblies");
-    v.steps = verify_stability(sequence_subassemblies(assembly, sequence, workcell), workcell.table_z,
-                               options.stability, executor, cancel);
-  }
+  const std::vector<std::vector<PlacedPart>> subassemblies =
+      options.check_stability ? sequence_subassemblies(assembly, sequence, workcell)
+                              : std::vector<std::vector<PlacedPart>>{};
+  progress.progress("verify", 0.0,
+                    "tracking " + std::to_string(tasks.size()) + " arm motions, settling " +
+                        std::to_string(subassemblies.size()) + " sub-assemblies");
+  // One parallel loop over both kinds of work, the (longer) settling runs first: the cores stay busy until the end
+  // instead of waiting for the last task of each kind in turn.
+  v.steps.resize(subassemblies.size());
+  v.tasks.resize(tasks.size());
+  executor.parallel_for(subassemblies.size() + tasks.size(), [&](std::size_t i) {
+    if (i < subassemblies.size()) {
+      v.steps[i] = simulate_stability(subassemblies[i], workcell.table_z, options.stability, cancel);
+    } else {
+      const std::size_t k = i - subassemblies.size();
+      v.tasks[k] = verify_task(k, tasks[k], workcell, assembly, options.tracking, scene ? &*scene : nullptr, cancel);
+      v.tasks[k].index = indices[k];
+    }
+  });
   return with_verdict(std::move(v));
 }
 
