@@ -11,7 +11,7 @@ namespace {
 using nlohmann::json;
 using planner::InputError;
 
-constexpr const char* kFormat = "tandem.verification/3";
+constexpr const char* kFormat = kVerificationFormat;
 
 // The numeric margins of a task by name, shared by the writer and the reader.
 constexpr std::pair<const char*, double TaskReport::*> kTaskNumbers[] = {

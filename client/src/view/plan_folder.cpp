@@ -7,6 +7,7 @@
 #include "tandem/planner/executor.h"
 #include "tandem/planner/json.h"
 #include "tandem/pipeline/pipeline.h"
+#include "tandem/sim/verification.h"
 #include "view_model.h"
 
 namespace tandem::client::view {
@@ -33,7 +34,7 @@ void read_documents(PlanFolder& f) {
   f.pickup = read_document(f.out, "fixture/pickup.json", "tandem.fixture/1");
   if (f.pickup.is_null()) f.pickup = read_document(f.out, "fixture.json", "tandem.fixture/1");
   f.motion = read_document(f.out, "motion.json", "tandem.motion/1");
-  f.verification = read_document(f.out, "verification.json", "tandem.verification/2");
+  f.verification = read_document(f.out, "verification.json", tandem::sim::kVerificationFormat);
   if (fs::exists(f.out / "fixture" / "fixture.stl")) f.fixture_stl = f.out / "fixture" / "fixture.stl";
 }
 

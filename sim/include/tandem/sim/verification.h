@@ -21,6 +21,9 @@ struct Verification {
   std::vector<std::string> failures() const;
 };
 
+/// The format string of verification.json; readers of other versions refuse the file (the pipeline re-runs it).
+inline constexpr const char* kVerificationFormat = "tandem.verification/3";
+
 /// The tandem.verification/3 document.
 nlohmann::json verification_json(const Verification& verification);
 
