@@ -106,7 +106,7 @@ Checker::Checker(const World& world, const Frozen& frozen)
       bodies_(world.arms[static_cast<int>(frozen.arm)]) {
   const Workcell& wc = *world.workcell;
   gripper_ = gripper_bodies(arm_.gripper, frozen.opening, wc.buffers);
-  const ArmRole other_role = frozen.arm == ArmRole::Move ? ArmRole::Hold : ArmRole::Move;
+  const ArmRole other_role = other_arm(frozen.arm);
   const Arm& other = wc.arm(other_role);
   const ArmBodies& ob = world.arms[static_cast<int>(other_role)];
   other_gripper_ = gripper_bodies(other.gripper, frozen.other_opening, wc.buffers);
@@ -252,7 +252,7 @@ std::vector<std::string> Checker::held_contacts(const JointRef& q, const std::ve
 
 SceneContact Checker::bodies(const Hit& hit) const {
   if (!hit) return {};
-  const std::string role = to_string(frozen_.arm), other_role = to_string(frozen_.arm == ArmRole::Move ? ArmRole::Hold : ArmRole::Move);
+  const std::string role = to_string(frozen_.arm), other_role = to_string(other_arm(frozen_.arm));
   const std::string what = hit.what;
   const std::size_t dash = what.find('-');
   const std::string mover = what.substr(0, dash), obstacle = what.substr(dash + 1);

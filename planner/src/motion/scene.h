@@ -43,6 +43,9 @@ struct World {
   int index(const std::string& id) const;  ///< −1 when absent
 };
 
+/// The arm that is not `role`.
+inline ArmRole other_arm(ArmRole role) { return role == ArmRole::Move ? ArmRole::Hold : ArmRole::Move; }
+
 /// Builds the world; throws InputError when a part has no pickup pose. Without buffers the buffered meshes are the
 /// plain ones (for unbuffered checks only).
 World make_world(const Assembly& assembly, const Workcell& workcell, const PickupScene& pickup,

@@ -30,7 +30,7 @@ Frozen frozen_of(const motion::World& w, const MotionTask& t, std::size_t index)
   };
   Frozen f;
   f.arm = t.arm;
-  const ArmRole other = t.arm == ArmRole::Move ? ArmRole::Hold : ArmRole::Move;
+  const ArmRole other = motion::other_arm(t.arm);
   const ArmState& s = t.start[static_cast<int>(t.arm)];
   f.opening = s.opening;
   if (s.held) {

@@ -13,7 +13,6 @@ namespace {
 
 constexpr ArmRole kMove = ArmRole::Move, kHold = ArmRole::Hold;
 int idx(ArmRole r) { return static_cast<int>(r); }
-ArmRole other_arm(ArmRole r) { return r == kMove ? kHold : kMove; }
 
 IkOptions cartesian_ik() {
   // Straight segments follow the previous solution: a restart could jump to another branch mid-segment.
